@@ -1,0 +1,157 @@
+"""`python run.py ...`: list tasks, run one trial or a batch, run benchmarks.
+
+Exit codes: 0 the trial succeeded (or the batch / benchmark ran), 1 a single trial
+did not succeed, 2 bad input (always one line on stderr, never a traceback).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from app.task_api.conditions import ConditionError, parse_overrides
+from app.trials.batch import BatchSetupError, BatchSpec, run_batch
+from app.trials.registry import TaskLoadError, TaskRef, builtin_tasks
+from app.trials.runner import run_trial
+
+
+class UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse would print usage and exit; we want one line
+        raise UsageError(message)
+
+
+def main(argv: list[str]) -> int:
+    try:
+        if argv[:1] == ["bench"]:
+            return _bench(argv[1:])
+        return _tasks(argv)
+    except (UsageError, TaskLoadError, ConditionError, BatchSetupError) as e:
+        print(f"run.py: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("run.py: interrupted", file=sys.stderr)
+        return 130
+
+
+def _task_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="run.py", description="BHG-6 dual-arm simulator. Sub-commands: "
+                "'run.py bench sim'. Without --trials, runs one trial of TASK.")
+    p.add_argument("task", nargs="?", help="built-in task name (see --list)")
+    p.add_argument("--list", action="store_true", help="list the built-in tasks")
+    p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")
+    p.add_argument("--conditions", action="store_true", help="show the task's conditions and exit")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="trial seed (first seed of a batch)")
+    p.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE",
+                   help="fix a task condition (repeatable)")
+    p.add_argument("--gui", action="store_true", help="watch the trial in the PyBullet window")
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument("--trials", type=_positive_int, help="run a batch of N trials (seeds S..S+N-1)")
+    p.add_argument("--workers", type=_positive_int, help="batch worker processes (default: CPU count)")
+    p.add_argument("--out", metavar="DIR", help="batch output folder (default: results/TASK-TIMESTAMP)")
+    p.add_argument("--resume", action="store_true", help="continue the batch in --out, skipping done seeds")
+    p.add_argument("--wall-limit", type=_positive_float, default=600.0, metavar="S",
+                   help="kill a batch trial after S wall-clock seconds (default 600)")
+    return p
+
+
+def _tasks(argv: list[str]) -> int:
+    args = _task_parser().parse_args(argv)
+    if args.list:
+        return _list(args.json)
+    if bool(args.task) == bool(args.task_file):
+        raise UsageError("give a task name or --task-file FILE (see --list)")
+    ref = TaskRef(file=args.task_file) if args.task_file else TaskRef(name=args.task)
+    task_class = ref.load()
+    if args.conditions:
+        for c in task_class.conditions:
+            print(c.describe())
+        return 0
+    overrides = parse_overrides(task_class.conditions, args.assignments)
+    if args.trials is None:
+        for flag in ("workers", "out"):
+            if getattr(args, flag) is not None:
+                raise UsageError(f"--{flag} needs --trials")
+        if args.resume:
+            raise UsageError("--resume needs --trials")
+        record = run_trial(ref, args.seed, overrides, gui=args.gui)
+        print(record.to_json() if args.json else _trial_text(record))
+        return 0 if record.success else 1
+    if args.gui:
+        raise UsageError("--gui shows one trial; it cannot be combined with --trials")
+    if args.resume and not args.out:
+        raise UsageError("--resume needs --out DIR (the batch to continue)")
+    out = Path(args.out) if args.out else Path("results") / f"{task_class.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    spec = BatchSpec(ref, task_class.name, list(range(args.seed, args.seed + args.trials)), out, overrides,
+                     workers=args.workers or os.cpu_count() or 1, resume=args.resume,
+                     wall_limit_s=args.wall_limit)
+    summary = run_batch(spec, progress=not args.json)
+    print(json.dumps(summary, indent=2) if args.json else _summary_text(summary, out))
+    return 0
+
+
+def _list(as_json: bool) -> int:
+    found = builtin_tasks()
+    if as_json:
+        print(json.dumps([{"name": n, "description": c.description} for n, c in sorted(found.items())]))
+    else:
+        width = max(map(len, found), default=0)
+        for name, cls in sorted(found.items()):
+            print(f"{name:<{width}}  {cls.description}")
+    return 0
+
+
+def _trial_text(r) -> str:
+    lines = [f"{r.task}  seed {r.seed}: {r.status.upper()}  (success={r.success})"]
+    lines += [f"  {k} = {v:.4g}" if isinstance(v, float) else f"  {k} = {v}" for k, v in r.metrics.items()]
+    if r.detail:
+        lines.append(f"  detail: {r.detail}")
+    if r.error:
+        lines.append(f"  error: {r.error}")
+    lines.append(f"  sim time {r.sim_time_s:.2f} s, wall time {r.wall_time_s:.2f} s")
+    return "\n".join(lines)
+
+
+def _summary_text(s: dict, out: Path) -> str:
+    statuses = ", ".join(f"{k} {v}" for k, v in s["statuses"].items())
+    return (f"{s['task']}: {s['trials']} trials, {s['successes']} successes, success rate "
+            f"{100 * s['success_rate']:.1f}% (95% CI {100 * s['ci95_low']:.1f}-{100 * s['ci95_high']:.1f}%)\n"
+            f"statuses: {statuses}\n"
+            f"median wall time per trial: {s['median_wall_time_s']:.2f} s\n"
+            f"records: {out / 'trials.jsonl'}, summary: {out / 'summary.json'}")
+
+
+def _bench(argv: list[str]) -> int:
+    p = _Parser(prog="run.py bench", description="Benchmarks that print numbers.")
+    p.add_argument("what", choices=["sim"], help="sim: control loop cost vs a bare physics step")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--repeats", type=_positive_int, default=3, help="measurement rounds (median reported)")
+    args = p.parse_args(argv)
+    from app.bench.sim_bench import format_report, run_sim_bench
+
+    result = run_sim_bench(repeats=args.repeats)
+    print(json.dumps(result, indent=2) if args.json else format_report(result))
+    return 0
+
+
+def _typed(kind, test, wanted):
+    def convert(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {wanted}") from None
+        if not test(value):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {wanted}")
+        return value
+    return convert
+
+
+_non_negative_int = _typed(int, lambda v: v >= 0, "a whole number >= 0")
+_positive_int = _typed(int, lambda v: v >= 1, "a whole number >= 1")
+_positive_float = _typed(float, lambda v: v > 0 and v == v, "a number > 0")

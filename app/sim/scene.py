@@ -1,0 +1,134 @@
+"""The dual-arm table scene, assembled from a config dataclass.
+
+World frame: x points from the robot towards the table, z up, origin on the floor
+under the torso. Two arms stand upright on the torso's shoulders at y = +/-0.25 m,
+0.05 m above the table top, facing +x; the table centre is 0.45 m in front, so each
+flange reaches the whole middle of the table. The head camera sits above the torso
+looking down at the table centre.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+
+from app.arm.arm import Arm
+from app.arm.spec import ArmSpec
+from app.sim.camera import CameraConfig, RGBDCamera
+from app.sim.world import World
+from app.spatial import Pose, rpy_to_quat
+
+# Flange pointing straight down (its z axis along world -z), x axis along world +x.
+FLANGE_DOWN = rpy_to_quat(np.pi, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class TableConfig:
+    centre_xy: tuple[float, float] = (0.45, 0.0)
+    size_xy: tuple[float, float] = (0.60, 0.90)
+    height_m: float = 0.75       # top surface above the floor
+    thickness_m: float = 0.04
+    friction: float = 0.6
+    rgba: tuple[float, float, float, float] = (0.78, 0.72, 0.62, 1.0)  # light wood, far from the towel's blue
+
+
+@dataclass(frozen=True)
+class ArmMount:
+    name: str
+    base_position: tuple[float, float, float]
+    base_yaw_rad: float = 0.0
+    # Where the flange waits at the start of a trial (pointing down).
+    home_flange_position: tuple[float, float, float] = (0.30, 0.0, 1.10)
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    table: TableConfig = TableConfig()
+    # Torso box footprint behind the arms, from the floor up to the shoulder height.
+    torso_x_range: tuple[float, float] = (-0.30, 0.08)
+    torso_half_width_m: float = 0.38
+    shoulder_height_m: float = 0.80
+    arms: tuple[ArmMount, ...] = (
+        ArmMount("left", (0.0, 0.25, 0.80), home_flange_position=(0.30, 0.25, 1.10)),
+        ArmMount("right", (0.0, -0.25, 0.80), home_flange_position=(0.30, -0.25, 1.10)),
+    )
+    arm_spec: ArmSpec = ArmSpec()
+    camera: CameraConfig = CameraConfig()
+
+
+@dataclass
+class Scene:
+    world: World
+    config: SceneConfig
+    floor: int
+    table: int
+    torso: int
+    arms: dict[str, Arm]
+    camera: RGBDCamera
+    home: dict[str, np.ndarray] = field(default_factory=dict)  # joint postures at the start
+    dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
+
+    @property
+    def table_top_z(self) -> float:
+        return self.config.table.height_m
+
+    def static_bodies(self) -> list[int]:
+        return [self.floor, self.table, self.torso]
+
+
+def _box_body(cid: int, boxes: list[tuple[tuple, tuple]], rgba, friction: float = 0.6) -> int:
+    """A static body made of boxes given as (half_extents, centre)."""
+    halves = [list(h) for h, _ in boxes]
+    centres = [list(c) for _, c in boxes]
+    col = p.createCollisionShapeArray([p.GEOM_BOX] * len(boxes), halfExtents=halves,
+                                      collisionFramePositions=centres, physicsClientId=cid)
+    vis = p.createVisualShapeArray([p.GEOM_BOX] * len(boxes), halfExtents=halves,
+                                   visualFramePositions=centres, rgbaColors=[list(rgba)] * len(boxes),
+                                   physicsClientId=cid)
+    body = p.createMultiBody(0, col, vis, [0, 0, 0], physicsClientId=cid)
+    p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=cid)
+    return body
+
+
+def _build_table(cid: int, t: TableConfig) -> int:
+    cx, cy = t.centre_xy
+    hx, hy = t.size_xy[0] / 2, t.size_xy[1] / 2
+    top = ((hx, hy, t.thickness_m / 2), (cx, cy, t.height_m - t.thickness_m / 2))
+    leg_h = (t.height_m - t.thickness_m) / 2
+    legs = [((0.025, 0.025, leg_h), (cx + sx * (hx - 0.05), cy + sy * (hy - 0.05), leg_h))
+            for sx in (-1, 1) for sy in (-1, 1)]
+    return _box_body(cid, [top] + legs, t.rgba, t.friction)
+
+
+def _build_torso(cid: int, c: SceneConfig) -> int:
+    x0, x1 = c.torso_x_range
+    body = ((abs(x1 - x0) / 2, c.torso_half_width_m, c.shoulder_height_m / 2),
+            ((x0 + x1) / 2, 0.0, c.shoulder_height_m / 2))
+    head_x = x0 + 0.08
+    neck_top = c.camera.position[2] - 0.05
+    neck = ((0.03, 0.03, (neck_top - c.shoulder_height_m) / 2),
+            (head_x, 0.0, (neck_top + c.shoulder_height_m) / 2))
+    return _box_body(cid, [body, neck], (0.62, 0.64, 0.68, 1.0))
+
+
+def build_scene(world: World, config: SceneConfig = SceneConfig(),
+                camera_rng: np.random.Generator | None = None) -> Scene:
+    cid = world.cid
+    floor = _box_body(cid, [((3.0, 3.0, 0.01), (0.0, 0.0, -0.01))], (0.85, 0.85, 0.85, 1.0))
+    table = _build_table(cid, config.table)
+    torso = _build_torso(cid, config)
+    arms: dict[str, Arm] = {}
+    home: dict[str, np.ndarray] = {}
+    for mount in config.arms:
+        base = Pose(mount.base_position, rpy_to_quat(0.0, 0.0, mount.base_yaw_rad))
+        arm = Arm(world, mount.name, base, config.arm_spec)
+        q_home = arm.kinematics.inverse(Pose(mount.home_flange_position, FLANGE_DOWN),
+                                        config.arm_spec.rest_posture)
+        if q_home is None:
+            raise ValueError(f"arm '{mount.name}': home flange position {mount.home_flange_position} is unreachable")
+        arm.reset(q_home)
+        arms[mount.name] = arm
+        home[mount.name] = q_home
+    camera = RGBDCamera(cid, config.camera, camera_rng)
+    return Scene(world, config, floor, table, torso, arms, camera, home)

@@ -1,0 +1,110 @@
+"""One trial: build the scene, tick the task's tree against physics, judge.
+
+The tree ticks once per control period (60 Hz, `WorldConfig.control_dt`), each tick
+followed by that period's physics steps, until the root returns SUCCESS or FAILURE
+or the task's simulated time limit runs out (status `timeout`). Any exception or an
+unhealthy simulation (NaN, exploding bodies) ends the trial with status `error`;
+it never escapes `run_trial`.
+"""
+from __future__ import annotations
+
+import time
+import traceback
+
+import py_trees
+from py_trees.common import Status
+
+from app.sim.health import PhysicsError, check_health
+from app.sim.scene import build_scene
+from app.sim.world import World, WorldConfig
+from app.task_api.conditions import resolve
+from app.task_api.task import TaskContext
+from app.trials.records import TrialRecord
+from app.trials.registry import TaskRef
+from app.trials.seeding import seed_everything
+
+HEALTH_CHECK_PERIOD_S = 0.1
+
+
+def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool = False) -> TrialRecord:
+    wall_start = time.perf_counter()
+    record = TrialRecord(task=ref.name or str(ref.file), seed=seed, status="error", success=False)
+    world = None
+    try:
+        task_class = ref.load()
+        record.task = task_class.name
+        task = task_class()
+        streams = seed_everything(seed)
+        conditions = resolve(task.conditions, overrides or {}, streams.conditions)
+        record.conditions = conditions
+        world = World(WorldConfig(gui=gui))
+        scene = build_scene(world, task.scene_config(conditions), camera_rng=streams.camera)
+        ctx = TaskContext(world, scene, conditions, seed, streams.task)
+        task.setup(ctx)
+        py_trees.blackboard.Blackboard.clear()  # nothing leaks between trials in one process
+        root = task.build_tree(ctx)
+        status = tick_until_done(root, ctx, task.time_limit_s, realtime=gui)
+        verdict = task.judge(ctx)
+        record.metrics = dict(verdict.metrics)
+        record.success = bool(verdict.success) and status == "success"
+        record.status = status if status != "success" or record.success else "failure"
+        record.detail = _explain(root) if status != "success" else None
+        if status == "success" and not record.success:
+            record.detail = "the tree finished but the judge found the task not done"
+    except Exception as e:  # any failure inside a trial becomes that trial's error record
+        record.status, record.success = "error", False
+        record.error = describe_exception(e)
+    finally:
+        if world is not None:
+            record.sim_time_s = world.sim_time
+            world.close()
+        record.wall_time_s = time.perf_counter() - wall_start
+    return record
+
+
+def tick_until_done(root: py_trees.behaviour.Behaviour, ctx: TaskContext, time_limit_s: float,
+                    realtime: bool = False) -> str:
+    """Tick `root` at the control rate; 'success', 'failure' or 'timeout'."""
+    world = ctx.world
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.setup(timeout=15.0)
+    next_check = HEALTH_CHECK_PERIOD_S
+    wall0 = time.perf_counter()
+    while True:
+        # tick_once, not tree.tick(): the tree's visitor pass walks every node each
+        # tick, which costs as much as the physics of this scene (run.py bench sim).
+        root.tick_once()
+        if root.status == Status.SUCCESS:
+            return "success"
+        if root.status == Status.FAILURE:
+            return "failure"
+        if world.sim_time >= time_limit_s:
+            tree.interrupt()
+            return "timeout"
+        world.step_control_period()
+        if world.sim_time >= next_check:
+            check_health(ctx.scene)
+            next_check += HEALTH_CHECK_PERIOD_S
+        if realtime:  # in the GUI, play at wall-clock speed so a person can watch
+            lag = world.sim_time - (time.perf_counter() - wall0)
+            if lag > 0:
+                time.sleep(lag)
+
+
+def _explain(root: py_trees.behaviour.Behaviour) -> str | None:
+    """Which leaf failed (or was still running), with its feedback message."""
+    leaves = [b for b in root.iterate() if not b.children]
+    for wanted in (Status.FAILURE, Status.RUNNING):
+        for leaf in leaves:
+            if leaf.status == wanted:
+                what = "failed" if wanted == Status.FAILURE else "was running"
+                return f"{leaf.name} {what}" + (f": {leaf.feedback_message}" if leaf.feedback_message else "")
+    return None
+
+
+def describe_exception(e: BaseException) -> str:
+    if isinstance(e, PhysicsError):
+        return f"PhysicsError: {e}"
+    frames = traceback.extract_tb(e.__traceback__)
+    where = f" (at {frames[-1].filename}:{frames[-1].lineno})" if frames else ""
+    return f"{type(e).__name__}: {e}{where}"

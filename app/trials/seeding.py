@@ -1,0 +1,29 @@
+"""One trial seed -> every random source the trial uses.
+
+Separate streams (conditions, task, camera noise) come from one SeedSequence, so a
+change in how often one of them is drawn never shifts the others.
+"""
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class SeedStreams:
+    conditions: np.random.Generator
+    task: np.random.Generator
+    camera: np.random.Generator
+
+
+def seed_everything(seed: int) -> SeedStreams:
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    import ompl.util  # imported here: planning is not needed to seed the rest
+
+    ompl.util.RNG.setSeed(seed + 1)  # OMPL ignores a seed of 0
+    conditions, task, camera = np.random.SeedSequence(seed).spawn(3)
+    return SeedStreams(np.random.default_rng(conditions), np.random.default_rng(task),
+                       np.random.default_rng(camera))

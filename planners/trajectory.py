@@ -1,0 +1,76 @@
+"""Jerk-limited, time-optimal joint trajectories through waypoints, timed by ruckig.
+
+ruckig 0.19 (free edition) plans one segment at a time (intermediate waypoints are a
+Pro feature), so a path is timed segment by segment, each from rest to rest with
+Phase synchronisation: every joint then moves in proportion along the straight
+joint-space edge, which keeps the motion on the edge a planner has checked.
+"""
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass
+
+import numpy as np
+import ruckig
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    velocity: tuple[float, ...]
+    acceleration: tuple[float, ...]
+    jerk: tuple[float, ...]
+
+    def scaled(self, factor: float) -> "JointLimits":
+        """Velocity scaled by `factor`, acceleration by factor^2, jerk by factor^3:
+        the same motion profile played slower."""
+        return JointLimits(tuple(v * factor for v in self.velocity),
+                           tuple(a * factor**2 for a in self.acceleration),
+                           tuple(j * factor**3 for j in self.jerk))
+
+
+class TrajectoryError(RuntimeError):
+    pass
+
+
+class JointTrajectory:
+    """Piecewise ruckig segments; `sample(t)` gives (position, velocity, acceleration)."""
+
+    def __init__(self, segments: list[ruckig.Trajectory], waypoints: np.ndarray):
+        self._segments = segments
+        self._starts = [0.0]
+        for s in segments[:-1]:
+            self._starts.append(self._starts[-1] + s.duration)
+        self.waypoints = waypoints
+        self.duration = float(sum(s.duration for s in segments))
+
+    def sample(self, t: float):
+        if not self._segments:
+            q = self.waypoints[-1]
+            return q.copy(), np.zeros_like(q), np.zeros_like(q)
+        t = min(max(t, 0.0), self.duration)
+        i = bisect.bisect_right(self._starts, t) - 1
+        pos, vel, acc = self._segments[i].at_time(t - self._starts[i])
+        return np.array(pos), np.array(vel), np.array(acc)
+
+
+def time_parametrise(waypoints, limits: JointLimits) -> JointTrajectory:
+    """Time a joint-space polyline (N x dof) rest-to-rest at every waypoint."""
+    waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
+    dof = waypoints.shape[1]
+    otg = ruckig.Ruckig(dof)
+    segments = []
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        if np.allclose(a, b, atol=1e-9):
+            continue
+        inp = ruckig.InputParameter(dof)
+        inp.current_position, inp.target_position = list(a), list(b)
+        inp.current_velocity = inp.current_acceleration = [0.0] * dof
+        inp.target_velocity = inp.target_acceleration = [0.0] * dof
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = limits.velocity, limits.acceleration, limits.jerk
+        inp.synchronization = ruckig.Synchronization.Phase
+        traj = ruckig.Trajectory(dof)
+        result = otg.calculate(inp, traj)
+        if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+            raise TrajectoryError(f"ruckig could not time a segment: {result}")
+        segments.append(traj)
+    return JointTrajectory(segments, waypoints)

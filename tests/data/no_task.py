@@ -1,0 +1,2 @@
+"""A Python file with no task in it."""
+VALUE = 1

@@ -1,0 +1,3 @@
+from app.task_api import Task
+
+missing = undefined_name + 1

@@ -1,0 +1,84 @@
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from conftest import DATA, ROOT, run_cli
+
+RECORD_KEYS = {"task", "seed", "status", "success", "metrics", "conditions", "sim_time_s",
+               "wall_time_s", "error"}
+
+
+def test_list_json_names_every_task():
+    result = run_cli("--list", "--json")
+    assert result.returncode == 0
+    tasks = json.loads(result.stdout)
+    assert {"name": "reach", "description": tasks[0]["description"]} in tasks
+
+
+def test_single_trial_json_has_the_documented_keys():
+    result = run_cli("reach", "--seed", "2", "--json")
+    assert result.returncode == 0, result.stderr
+    record = json.loads(result.stdout)
+    assert RECORD_KEYS <= set(record)
+    assert record["task"] == "reach" and record["seed"] == 2 and record["success"] is True
+
+
+def test_batch_prints_a_summary_and_writes_records(tmp_path):
+    out = tmp_path / "batch"
+    result = run_cli("reach", "--trials", "2", "--workers", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "success rate 100.0%" in result.stdout and "95% CI" in result.stdout
+    assert len((out / "trials.jsonl").read_text().splitlines()) == 2
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"task", "trials", "successes", "success_rate", "ci95_low", "ci95_high",
+                            "statuses", "median_wall_time_s"}
+
+
+@pytest.mark.parametrize("args, message", [
+    (["nosuch"], r"unknown task 'nosuch' \(available: .*reach"),
+    (["reach", "--trials", "0"], r"--trials: '0' is not a whole number >= 1"),
+    (["reach", "--trials", "2", "--workers", "0"], r"--workers: '0' is not a whole number >= 1"),
+    (["reach", "--seed", "1.5"], r"--seed: '1.5' is not a whole number >= 0"),
+    (["reach", "--set", "elbow=3"], r"unknown condition 'elbow'"),
+    (["reach", "--set", "left_z=3"], r"left_z=3.0 is outside its range"),
+    (["--task-file", "missing.py"], r"task file not found: missing.py"),
+    (["--task-file", str(DATA / "broken_syntax_task.py")], r"broken_syntax_task.py:6: syntax error"),
+    (["--task-file", str(DATA / "incomplete_task.py")], r"is missing: judge"),
+    (["reach", "--trials", "1", "--out", "/proc/no/such"], r"cannot write to --out"),
+    (["reach", "--workers", "2"], r"--workers needs --trials"),
+    ([], r"give a task name or --task-file"),
+])
+def test_bad_input_gives_one_line_and_exit_code_2(args, message):
+    result = run_cli(*args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("run.py: error:"), result.stderr
+    assert re.search(message, lines[0])
+    assert "Traceback" not in result.stderr
+
+
+def test_user_task_file_runs_from_the_cli():
+    result = run_cli("--task-file", str(DATA / "flaky_task.py"), "--seed", "4", "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["metrics"] == {"seed_squared": 16.0}
+
+
+def test_bench_sim_prints_its_numbers():
+    result = run_cli("bench", "sim", "--json", "--repeats", "1")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["bare_step_us"] > 0 and report["app_step_us"] > 0 and report["ratio"] > 0
+
+
+def test_readme_example_task_runs_and_succeeds(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(r"<!-- example-task: hover.py -->\n```python\n(.*?)```", readme, re.S)
+    assert block, "the README's worked example is missing"
+    task_file = tmp_path / "hover.py"
+    task_file.write_text(block.group(1))
+    result = run_cli("--task-file", str(task_file), "--seed", "3", "--set", "height_m=0.3", "--json")
+    assert result.returncode == 0, result.stderr + result.stdout
+    record = json.loads(result.stdout)
+    assert record["task"] == "hover" and record["success"] is True
