@@ -21,7 +21,8 @@ def _arm_conditions(side: str, y_range: tuple[float, float]) -> tuple[Condition,
     return (
         Condition(f"{side}_x", 0.45, 0.30, 0.58, "m", randomise=True, doc="flange target, world x"),
         Condition(f"{side}_y", sum(y_range) / 2, *y_range, "m", randomise=True, doc="flange target, world y"),
-        Condition(f"{side}_z", 1.00, 0.90, 1.15, "m", randomise=True, doc="flange target height (table top 0.75)"),
+        # Flange 0.23 m or more above the table top: the gripper hangs 0.18 m below it.
+        Condition(f"{side}_z", 1.05, 0.98, 1.15, "m", randomise=True, doc="flange target height (table top 0.75)"),
         Condition(f"{side}_tilt_deg", 0.0, 0.0, 30.0, "deg", randomise=True, doc="tool axis tilt from straight down"),
         Condition(f"{side}_yaw_deg", 0.0, -45.0, 45.0, "deg", randomise=True, doc="turn about the vertical"),
     )

@@ -10,18 +10,22 @@ from app.sim.world import World
 from app.spatial import Pose, angle_between_deg
 
 # Self-collision with EXCLUDE_PARENT: EXCLUDE_ALL_PARENTS would miss wrist-vs-shoulder
-# contacts (DESIGN.md §5).
+# contacts (DESIGN.md §5). Not URDF_USE_INERTIA_FROM_FILE: the xArm file's tensors for
+# link2 and link3 are invalid and PyBullet would zero them.
 ARM_LOAD_FLAGS = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
 
 
 class Arm:
-    def __init__(self, world: World, name: str, base: Pose, spec: ArmSpec = ArmSpec()):
+    def __init__(self, world: World, name: str, base: Pose, spec: ArmSpec = ArmSpec(),
+                 body_urdf: str | None = None):
+        """`body_urdf`: what to load for the simulated body (e.g. the arm with its
+        gripper joined on the flange); the kinematics always use the bare arm."""
         self.world = world
         self.name = name
         self.base = base
         self.spec = spec
         cid = world.cid
-        self.body = p.loadURDF(spec.urdf, base.position, base.orientation, useFixedBase=True,
+        self.body = p.loadURDF(body_urdf or spec.urdf, base.position, base.orientation, useFixedBase=True,
                                flags=ARM_LOAD_FLAGS, physicsClientId=cid)
         infos = [p.getJointInfo(self.body, j, physicsClientId=cid)
                  for j in range(p.getNumJoints(self.body, physicsClientId=cid))]

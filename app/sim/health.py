@@ -19,13 +19,17 @@ def check_health(scene) -> None:
     """Raise PhysicsError naming the first body that went non-finite or exploded."""
     cid = scene.world.cid
     for arm in scene.arms.values():
-        states = p.getJointStates(arm.body, arm.joints, physicsClientId=cid)
+        joints = arm.joints + (scene.grippers[arm.name].joints if arm.name in scene.grippers else [])
+        states = p.getJointStates(arm.body, joints, physicsClientId=cid)
         q = np.array([s[0] for s in states])
         v = np.array([s[1] for s in states])
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
             raise PhysicsError(f"arm '{arm.name}' joint state is not finite: q={q.tolist()}")
         if np.max(np.abs(v)) > MAX_JOINT_SPEED_RAD_S:
             raise PhysicsError(f"arm '{arm.name}' joint speed {np.max(np.abs(v)):.1f} rad/s: exploded")
+    for gripper in scene.grippers.values():
+        if not np.all(np.isfinite(gripper.system.board.pressure_abs[gripper.chambers])):
+            raise PhysicsError(f"gripper '{gripper.name}' chamber pressure is not finite")
     for body in scene.dynamic_bodies:
         pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         lin, _ = p.getBaseVelocity(body, physicsClientId=cid)

@@ -15,6 +15,10 @@ import pybullet as p
 
 from app.arm.arm import Arm
 from app.arm.spec import ArmSpec
+from app.gripper.gripper import Gripper
+from app.gripper.system import GripperSystem
+from app.gripper.params import GripperParams
+from app.gripper.urdf import arm_with_gripper_urdf
 from app.sim.camera import CameraConfig, RGBDCamera
 from app.sim.world import World
 from app.spatial import Pose, rpy_to_quat
@@ -54,6 +58,8 @@ class SceneConfig:
         ArmMount("right", (0.0, -0.25, 0.80), home_flange_position=(0.30, -0.25, 1.10)),
     )
     arm_spec: ArmSpec = ArmSpec()
+    # A BHG-6 on each flange; None builds bare arms (flange-only scenes, benchmarks).
+    gripper: GripperParams | None = GripperParams()
     camera: CameraConfig = CameraConfig()
 
 
@@ -65,6 +71,7 @@ class Scene:
     table: int
     torso: int
     arms: dict[str, Arm]
+    grippers: dict[str, Gripper]
     camera: RGBDCamera
     home: dict[str, np.ndarray] = field(default_factory=dict)  # joint postures at the start
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
@@ -113,16 +120,23 @@ def _build_torso(cid: int, c: SceneConfig) -> int:
 
 
 def build_scene(world: World, config: SceneConfig = SceneConfig(),
-                camera_rng: np.random.Generator | None = None) -> Scene:
+                rng: np.random.Generator | None = None) -> Scene:
+    """`rng` seeds every sensor in the scene (camera depth noise, pressure sensors)."""
     cid = world.cid
+    rng = rng if rng is not None else np.random.default_rng(0)
+    camera_rng, board_rng = rng.spawn(2)
     floor = _box_body(cid, [((3.0, 3.0, 0.01), (0.0, 0.0, -0.01))], (0.85, 0.85, 0.85, 1.0))
     table = _build_table(cid, config.table)
     torso = _build_torso(cid, config)
     arms: dict[str, Arm] = {}
+    grippers: dict[str, Gripper] = {}
     home: dict[str, np.ndarray] = {}
+    body_urdf = None
+    if config.gripper is not None:
+        body_urdf = arm_with_gripper_urdf(config.arm_spec.urdf, config.arm_spec.flange_link, config.gripper)
     for mount in config.arms:
         base = Pose(mount.base_position, rpy_to_quat(0.0, 0.0, mount.base_yaw_rad))
-        arm = Arm(world, mount.name, base, config.arm_spec)
+        arm = Arm(world, mount.name, base, config.arm_spec, body_urdf)
         q_home = arm.kinematics.inverse(Pose(mount.home_flange_position, FLANGE_DOWN),
                                         config.arm_spec.rest_posture)
         if q_home is None:
@@ -130,5 +144,8 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
         arm.reset(q_home)
         arms[mount.name] = arm
         home[mount.name] = q_home
+    if config.gripper is not None:
+        system = GripperSystem(world, {name: arm.body for name, arm in arms.items()}, config.gripper, board_rng)
+        grippers = system.grippers
     camera = RGBDCamera(cid, config.camera, camera_rng)
-    return Scene(world, config, floor, table, torso, arms, camera, home)
+    return Scene(world, config, floor, table, torso, arms, grippers, camera, home)

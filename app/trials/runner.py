@@ -38,7 +38,7 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
         conditions = resolve(task.conditions, overrides or {}, streams.conditions)
         record.conditions = conditions
         world = World(WorldConfig(gui=gui))
-        scene = build_scene(world, task.scene_config(conditions), camera_rng=streams.camera)
+        scene = build_scene(world, task.scene_config(conditions), rng=streams.sensors)
         ctx = TaskContext(world, scene, conditions, seed, streams.task)
         task.setup(ctx)
         py_trees.blackboard.Blackboard.clear()  # nothing leaks between trials in one process

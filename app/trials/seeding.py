@@ -1,6 +1,6 @@
 """One trial seed -> every random source the trial uses.
 
-Separate streams (conditions, task, camera noise) come from one SeedSequence, so a
+Separate streams (conditions, task, scene sensors: camera depth, pressure sensors) come from one SeedSequence, so a
 change in how often one of them is drawn never shifts the others.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 class SeedStreams:
     conditions: np.random.Generator
     task: np.random.Generator
-    camera: np.random.Generator
+    sensors: np.random.Generator
 
 
 def seed_everything(seed: int) -> SeedStreams:
@@ -24,6 +24,6 @@ def seed_everything(seed: int) -> SeedStreams:
     import ompl.util  # imported here: planning is not needed to seed the rest
 
     ompl.util.RNG.setSeed(seed + 1)  # OMPL ignores a seed of 0
-    conditions, task, camera = np.random.SeedSequence(seed).spawn(3)
+    conditions, task, sensors = np.random.SeedSequence(seed).spawn(3)
     return SeedStreams(np.random.default_rng(conditions), np.random.default_rng(task),
-                       np.random.default_rng(camera))
+                       np.random.default_rng(sensors))

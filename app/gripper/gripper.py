@@ -1,0 +1,138 @@
+"""One BHG-6 on a simulated body: a view onto the `GripperSystem` that drives it.
+
+The finger joints' default velocity motors are disabled (force 0); the system
+applies the torque law with TORQUE_CONTROL before every physics step (it lasts one
+step). Commands set this gripper's chambers on the shared control board.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+
+from app.gripper.kinematics import FingerAngles, fingertip_inverse
+from app.gripper.modes import AbAd, GripperCommand, chamber_plan
+from app.gripper.params import CHAMBERS_PER_FINGER, FINGERS, JOINTS_PER_FINGER
+from app.gripper.pneumatics import ValveMode
+from app.gripper.urdf import finger_link_inertias
+from app.spatial import Pose, quat_to_matrix
+
+
+class Gripper:
+    def __init__(self, system, name: str, body: int, chambers: slice, joint_slice: slice):
+        self.system, self.name, self.body = system, name, body
+        self.params = system.params
+        self.world = system.world
+        self.chambers, self.joint_slice = chambers, joint_slice
+        cid = self.world.cid
+        infos = [p.getJointInfo(body, j, physicsClientId=cid) for j in range(p.getNumJoints(body, physicsClientId=cid))]
+        by_name = {i[1].decode(): i[0] for i in infos}
+        self.link_ids = {i[12].decode(): i[0] for i in infos}
+        self.joint_names = [f"{f}_{j}" for f in FINGERS for j in JOINTS_PER_FINGER]
+        self.joints = [by_name[n] for n in self.joint_names]
+        self.palm_link = self.link_ids.get("palm", -1)  # -1: the gripper is the body's base
+        self.distal_links = {f: self.link_ids[f"{f}_distal"] for f in FINGERS}
+        self.pad_links = {f: (self.link_ids[f"{f}_proximal_pad"], self.link_ids[f"{f}_distal_pad"]) for f in FINGERS}
+        self.maps = system.actuation.linear_maps()
+        self._set_link_properties()
+        p.setJointMotorControlArray(body, self.joints, p.VELOCITY_CONTROL, forces=[0.0] * len(self.joints),
+                                    physicsClientId=cid)
+        rest = system.actuation.rest[joint_slice]
+        for j, q in zip(self.joints, rest):
+            p.resetJointState(body, j, float(q), physicsClientId=cid)
+        self._lateral_locked = False
+
+    def _set_link_properties(self) -> None:
+        cid = self.world.cid
+        inertias = finger_link_inertias(self.params)
+        for f in FINGERS:
+            for link in self.pad_links[f]:
+                p.changeDynamics(self.body, link, lateralFriction=self.params.pad_friction, physicsClientId=cid)
+            for part, inertia in inertias.items():
+                p.changeDynamics(self.body, self.link_ids[f"{f}_{part}"], localInertiaDiagonal=inertia,
+                                 lateralFriction=self.params.link_friction, physicsClientId=cid)
+
+    # --- commands ----------------------------------------------------------------------
+    def command(self, command: GripperCommand) -> None:
+        n = len(CHAMBERS_PER_FINGER)
+        board = self.system.board
+        for finger, refs, mode in chamber_plan(command, self.maps, self.params.pneumatics):
+            start = self.chambers.start + FINGERS.index(finger) * n
+            chambers = slice(start, start + n)
+            if mode == ValveMode.HOLD:
+                board.hold(chambers)
+            else:
+                board.set_reference(refs, mode, chambers)
+
+    def fingertip_target(self, finger: str, point_in_gripper) -> AbAd | None:
+        """Ab/Ad command that puts one fingertip at a gripper-frame point, via IK."""
+        angles = fingertip_inverse(self.params.geometry, finger, point_in_gripper)
+        if angles is None:
+            return None
+        return AbAd(math.degrees(angles.root_flexion), math.degrees(angles.root_lateral),
+                    math.degrees(angles.tip), finger=finger)
+
+    def lock_lateral(self, locked: bool = True) -> None:
+        """A rigid limiter on the lateral DOF (paper Fig. 7(a)): both root_lateral
+        joints pinned at 0 by their joint limits."""
+        cid = self.world.cid
+        lo, hi = self.params.joints.lower_rad["root_lateral"], self.params.joints.upper_rad["root_lateral"]
+        for f in FINGERS:
+            j = self.joints[self.joint_names.index(f"{f}_root_lateral")]
+            if locked:
+                p.resetJointState(self.body, j, 0.0, physicsClientId=cid)
+            p.changeDynamics(self.body, j, jointLowerLimit=0.0 if locked else lo,
+                             jointUpperLimit=0.0 if locked else hi, jointLimitForce=1e4 if locked else 1e3,
+                             physicsClientId=cid)
+        self._lateral_locked = locked
+
+    @property
+    def lateral_locked(self) -> bool:
+        return self._lateral_locked
+
+    # --- state -------------------------------------------------------------------------
+    def joint_angles(self) -> dict[str, float]:
+        """Finger joint angles (rad) by name, e.g. 'a_root_flexion'."""
+        states = p.getJointStates(self.body, self.joints, physicsClientId=self.world.cid)
+        return {n: s[0] for n, s in zip(self.joint_names, states)}
+
+    def finger_angles(self, finger: str) -> FingerAngles:
+        q = self.joint_angles()
+        return FingerAngles(q[f"{finger}_root_lateral"], q[f"{finger}_root_flexion"], q[f"{finger}_tip"])
+
+    def pressures_kpa(self) -> dict[str, float]:
+        """True chamber pressures (kPa gauge) by name, e.g. 'a_root_middle'."""
+        pressures = self.system.board.pressure_kpa[self.chambers]
+        names = [f"{f}_{c}" for f in FINGERS for c in CHAMBERS_PER_FINGER]
+        return {n: float(v) for n, v in zip(names, pressures)}
+
+    @property
+    def torques(self) -> np.ndarray:
+        """Joint torques applied this step (N m), in `joint_names` order."""
+        return self.system.torques[self.joint_slice]
+
+    def palm_pose(self) -> Pose:
+        cid = self.world.cid
+        if self.palm_link == -1:
+            pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=cid)
+            return Pose(tuple(pos), tuple(orn))
+        s = p.getLinkState(self.body, self.palm_link, computeForwardKinematics=True, physicsClientId=cid)
+        return Pose(tuple(s[4]), tuple(s[5]))
+
+    def fingertip_world(self, finger: str) -> np.ndarray:
+        """Fingertip point as the simulator has it (end of the distal link axis)."""
+        s = p.getLinkState(self.body, self.distal_links[finger], computeForwardKinematics=True,
+                           physicsClientId=self.world.cid)
+        return np.array(s[4]) + quat_to_matrix(s[5]) @ np.array([0, 0, self.params.geometry.distal_length_m])
+
+    def to_gripper_frame(self, point_world) -> np.ndarray:
+        palm = self.palm_pose()
+        return quat_to_matrix(palm.orientation).T @ (np.asarray(point_world) - np.asarray(palm.position))
+
+    def settled(self, tolerance_kpa: float = 3.0) -> bool:
+        """Every regulated chamber within tolerance of its reference."""
+        b = self.system.board
+        regulated = b.mode[self.chambers] == ValveMode.REGULATE
+        error = np.abs(b.pressure_kpa[self.chambers] - b.reference_kpa[self.chambers])
+        return bool(np.all(error[regulated] < tolerance_kpa))

@@ -1,0 +1,26 @@
+"""A gripper on a fixed test stand, as on the paper's bench (experiments, tests)."""
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+
+from app.gripper.gripper import Gripper
+from app.gripper.params import GripperParams
+from app.gripper.system import GripperSystem
+from app.gripper.urdf import STANDALONE_PATH, standalone_urdf
+from app.sim.world import World
+from app.spatial import Pose
+
+
+def mount_on_stand(world: World, pose: Pose = Pose((0.0, 0.0, 0.5)), params: GripperParams = GripperParams(),
+                   rng: np.random.Generator | None = None) -> Gripper:
+    """Load the gripper with its palm fixed at `pose` (the palm frame is the flange frame)."""
+    path = STANDALONE_PATH
+    if params != GripperParams():  # non-default geometry: write its own file
+        import tempfile
+        handle = tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False)
+        handle.write(standalone_urdf(params))
+        handle.close()
+        path = handle.name
+    body = p.loadURDF(str(path), pose.position, pose.orientation, useFixedBase=True, physicsClientId=world.cid)
+    return GripperSystem(world, {"stand": body}, params, rng).grippers["stand"]
