@@ -129,13 +129,20 @@ def _summary_text(s: dict, out: Path) -> str:
 
 def _bench(argv: list[str]) -> int:
     p = _Parser(prog="run.py bench", description="Benchmarks that print numbers.")
-    p.add_argument("what", choices=["sim"], help="sim: control loop cost vs a bare physics step")
+    p.add_argument("what", choices=["sim", "gripper"],
+                   help="sim: control loop vs bare physics; gripper: pneumatics + torque law per step")
     p.add_argument("--json", action="store_true")
     p.add_argument("--repeats", type=_positive_int, default=3, help="measurement rounds (median reported)")
+    p.add_argument("--scene", choices=["arms", "full", "both"], default="both",
+                   help="arms: no grippers; full: with both BHG-6 (default: both)")
     args = p.parse_args(argv)
-    from app.bench.sim_bench import format_report, run_sim_bench
-
-    result = run_sim_bench(repeats=args.repeats)
+    if args.what == "gripper":
+        from app.bench.gripper_bench import format_report, run_gripper_bench
+        result = run_gripper_bench(repeats=args.repeats)
+    else:
+        from app.bench.sim_bench import format_report, run_sim_bench
+        scenes = ("arms", "full") if args.scene == "both" else (args.scene,)
+        result = run_sim_bench(repeats=args.repeats, scenes=scenes)
     print(json.dumps(result, indent=2) if args.json else format_report(result))
     return 0
 

@@ -14,7 +14,7 @@
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="a_knuckle">
-    <inertial><origin xyz="0 0 0.006" rpy="0 0 0"/><mass value="0.01"/><inertia ixx="0.00040024" iyy="0.00040024" izz="0.00040024" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><origin xyz="0 0 0.006" rpy="0 0 0"/><mass value="0.01"/><inertia ixx="0.00010024" iyy="0.00010024" izz="0.00010024" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.006" rpy="0 0 0"/><geometry><box size="0.012 0.012 0.012"/></geometry><material name="a_knuckle_m"><color rgba="0.88 0.88 0.85 1"/></material></visual>
     <collision><origin xyz="0 0 0.006" rpy="0 0 0"/><geometry><box size="0.012 0.012 0.012"/></geometry></collision>
   </link>
@@ -26,7 +26,7 @@
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="a_proximal">
-    <inertial><origin xyz="0 0 0.035" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="0.000422433" iyy="0.000421483" izz="0.000403083" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><origin xyz="0 0 0.035" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="0.000122433" iyy="0.000121483" izz="0.000103083" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.07"/></geometry><material name="a_proximal_m"><color rgba="0.88 0.88 0.85 1"/></material></visual>
     <collision><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.07"/></geometry></collision>
   </link>
@@ -47,7 +47,7 @@
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="a_distal">
-    <inertial><origin xyz="0 0 0.025" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="0.00040746" iyy="0.00040689" izz="0.00040185" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><origin xyz="0 0 0.025" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="0.00010746" iyy="0.00010689" izz="0.00010185" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.05"/></geometry><material name="a_distal_m"><color rgba="0.88 0.88 0.85 1"/></material></visual>
     <collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.05"/></geometry></collision>
   </link>
@@ -68,7 +68,7 @@
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="b_knuckle">
-    <inertial><origin xyz="0 0 0.006" rpy="0 0 0"/><mass value="0.01"/><inertia ixx="0.00040024" iyy="0.00040024" izz="0.00040024" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><origin xyz="0 0 0.006" rpy="0 0 0"/><mass value="0.01"/><inertia ixx="0.00010024" iyy="0.00010024" izz="0.00010024" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.006" rpy="0 0 0"/><geometry><box size="0.012 0.012 0.012"/></geometry><material name="b_knuckle_m"><color rgba="0.88 0.88 0.85 1"/></material></visual>
     <collision><origin xyz="0 0 0.006" rpy="0 0 0"/><geometry><box size="0.012 0.012 0.012"/></geometry></collision>
   </link>
@@ -80,7 +80,7 @@
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="b_proximal">
-    <inertial><origin xyz="0 0 0.035" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="0.000422433" iyy="0.000421483" izz="0.000403083" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><origin xyz="0 0 0.035" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="0.000122433" iyy="0.000121483" izz="0.000103083" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.07"/></geometry><material name="b_proximal_m"><color rgba="0.88 0.88 0.85 1"/></material></visual>
     <collision><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.07"/></geometry></collision>
   </link>
@@ -101,7 +101,7 @@
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="b_distal">
-    <inertial><origin xyz="0 0 0.025" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="0.00040746" iyy="0.00040689" izz="0.00040185" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><origin xyz="0 0 0.025" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="0.00010746" iyy="0.00010689" izz="0.00010185" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.05"/></geometry><material name="b_distal_m"><color rgba="0.88 0.88 0.85 1"/></material></visual>
     <collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><box size="0.016 0.022 0.05"/></geometry></collision>
   </link>

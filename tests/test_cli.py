@@ -66,10 +66,10 @@ def test_user_task_file_runs_from_the_cli():
 
 
 def test_bench_sim_prints_its_numbers():
-    result = run_cli("bench", "sim", "--json", "--repeats", "1")
+    result = run_cli("bench", "sim", "--json", "--repeats", "1", "--scene", "arms")
     assert result.returncode == 0, result.stderr
-    report = json.loads(result.stdout)
-    assert report["bare_step_us"] > 0 and report["app_step_us"] > 0 and report["ratio"] > 0
+    report = json.loads(result.stdout)["scenes"]["arms"]
+    assert report["bare_step_us"] > 0 and report["app_step_us"] > report["bare_step_us"] * 0.5
 
 
 def test_readme_example_task_runs_and_succeeds(tmp_path):

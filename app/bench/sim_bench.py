@@ -1,14 +1,18 @@
-"""`run.py bench sim`: what the app's control loop costs on top of bare physics.
+"""`run.py bench sim`: what the app's control loop costs on top of the physics.
 
 Same scene, same run: both arms sweep back and forth between reach targets and
-home. The app side is the real trial loop (`tick_until_done`: tree ticks at the
-control rate, trajectory sampling, motor commands, health checks, physics steps).
-The bare side restores the same start state, commands the same goals once, and
-calls only `stepSimulation` for the same number of steps. IK is solved before
-timing: it is a one-off per move, not a cost of the control loop.
+home. Three loops over the same number of steps, each from the same saved state:
+- bare: `stepSimulation` only (arm goals commanded once beforehand);
+- physics: `World.step`, i.e. bare plus the per-step hooks (the grippers' pneumatics
+  and torque law, which are part of the simulated robot, not of the controller);
+- app: the real trial loop (`tick_until_done`: tree ticks at the control rate,
+  trajectory sampling, motor commands, health checks, and `World.step`).
+IK is solved before timing: it is a one-off per move, not a cost of the loop. The
+`arms` scene has no grippers (the foundation's scene); `full` has both BHG-6.
 """
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 
@@ -16,8 +20,8 @@ import py_trees
 import pybullet as p
 
 from app.behaviours import MoveArmToJoints
-from app.sim.scene import build_scene
-from app.sim.world import World
+from app.sim.scene import SceneConfig, build_scene
+from app.sim.world import World, WorldConfig
 from app.task_api.conditions import resolve
 from app.task_api.task import TaskContext
 from app.trials.runner import tick_until_done
@@ -25,6 +29,7 @@ from app.trials.seeding import seed_everything
 from tasks.reach import Reach, flange_target
 
 SWEEPS = 3
+SCENES = {"arms": dataclasses.replace(SceneConfig(), gripper=None), "full": SceneConfig()}
 
 
 def _sweep_tree(scene, goals) -> py_trees.behaviour.Behaviour:
@@ -39,52 +44,68 @@ def _sweep_tree(scene, goals) -> py_trees.behaviour.Behaviour:
                                         children=per_arm)
 
 
-def run_sim_bench(repeats: int = 3) -> dict:
+def _time_loop(loop, steps: int) -> float:
+    t0 = time.perf_counter()
+    loop(steps)
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def bench_scene(config: SceneConfig, repeats: int) -> dict:
     world = World()
     streams = seed_everything(0)
     conditions = resolve(Reach.conditions, {}, streams.conditions)
-    scene = build_scene(world)
+    scene = build_scene(world, config)
     goals = {side: arm.solve_ik(flange_target(conditions, side)) for side, arm in scene.arms.items()}
     ctx = TaskContext(world, scene, conditions, 0, streams.task)
     start_state = p.saveState(physicsClientId=world.cid)
-    app_us, bare_us, steps = [], [], 0
+    cid = world.cid
+
+    def bare(steps):
+        for _ in range(steps):
+            p.stepSimulation(physicsClientId=cid)
+
+    def physics(steps):
+        for _ in range(steps):
+            world.step()
+
+    def restore_and_command():
+        p.restoreState(start_state, physicsClientId=cid)
+        for side, arm in scene.arms.items():
+            arm.command(goals[side])
+
+    app_us, bare_us, physics_us, steps = [], [], [], 0
     for _ in range(repeats):
-        p.restoreState(start_state, physicsClientId=world.cid)
-        tree = _sweep_tree(scene, goals)
+        p.restoreState(start_state, physicsClientId=cid)
         step0 = world.step_count
         t0 = time.perf_counter()
-        status = tick_until_done(tree, ctx, time_limit_s=world.sim_time + 120.0)
+        status = tick_until_done(_sweep_tree(scene, goals), ctx, time_limit_s=world.sim_time + 120.0)
         elapsed = time.perf_counter() - t0
         steps = world.step_count - step0
         if status != "success":
             raise RuntimeError(f"benchmark motion did not complete ({status})")
         app_us.append(elapsed / steps * 1e6)
-
-        p.restoreState(start_state, physicsClientId=world.cid)
-        for side, arm in scene.arms.items():
-            arm.command(goals[side])
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            p.stepSimulation(physicsClientId=world.cid)
-        bare_us.append((time.perf_counter() - t0) / steps * 1e6)
+        restore_and_command()
+        bare_us.append(_time_loop(bare, steps))
+        restore_and_command()
+        physics_us.append(_time_loop(physics, steps))
     world.close()
-    app, bare = statistics.median(app_us), statistics.median(bare_us)
-    return {
-        "physics_hz": round(1.0 / world.config.physics_dt),
-        "control_hz": round(1.0 / world.config.control_dt),
-        "steps_per_round": steps,
-        "rounds": repeats,
-        "bare_step_us": bare,
-        "app_step_us": app,
-        "ratio": app / bare,
-        "realtime_factor": world.config.physics_dt / (app * 1e-6),
-    }
+    app, bare_med, phys = (statistics.median(v) for v in (app_us, bare_us, physics_us))
+    return {"grippers": len(scene.grippers), "steps_per_round": steps, "bare_step_us": bare_med,
+            "physics_step_us": phys, "app_step_us": app, "ratio": app / bare_med,
+            "ratio_to_physics": app / phys, "realtime_factor": world.config.physics_dt / (app * 1e-6)}
+
+
+def run_sim_bench(repeats: int = 3, scenes=("arms", "full")) -> dict:
+    world_config = WorldConfig()
+    return {"physics_hz": round(1.0 / world_config.physics_dt), "control_hz": round(1.0 / world_config.control_dt),
+            "rounds": repeats, "scenes": {name: bench_scene(SCENES[name], repeats) for name in scenes}}
 
 
 def format_report(r: dict) -> str:
-    return (f"scene: dual-arm table, physics {r['physics_hz']} Hz, control {r['control_hz']} Hz, "
-            f"{r['steps_per_round']} steps x {r['rounds']} rounds (median)\n"
-            f"bare stepSimulation : {r['bare_step_us']:8.1f} us/step\n"
-            f"app control loop    : {r['app_step_us']:8.1f} us/step\n"
-            f"ratio app/bare      : {r['ratio']:8.3f}\n"
-            f"real-time factor    : {r['realtime_factor']:8.1f}x")
+    lines = [f"physics {r['physics_hz']} Hz, control {r['control_hz']} Hz, median of {r['rounds']} rounds; us per step",
+             "scene  grippers  bare step  physics  app loop  app/bare  app/physics  real-time"]
+    for name, s in r["scenes"].items():
+        lines.append(f"{name:<6} {s['grippers']:>8} {s['bare_step_us']:10.1f} {s['physics_step_us']:8.1f}"
+                     f" {s['app_step_us']:9.1f} {s['ratio']:9.3f} {s['ratio_to_physics']:12.3f}"
+                     f" {s['realtime_factor']:8.1f}x")
+    return "\n".join(lines)

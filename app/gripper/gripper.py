@@ -115,7 +115,11 @@ class Gripper:
     def palm_pose(self) -> Pose:
         cid = self.world.cid
         if self.palm_link == -1:
-            pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=cid)
+            # The base's reported pose is its centre of mass; undo the inertial offset.
+            com_pos, com_orn = p.getBasePositionAndOrientation(self.body, physicsClientId=cid)
+            local_pos, local_orn = p.getDynamicsInfo(self.body, -1, physicsClientId=cid)[3:5]
+            inv_pos, inv_orn = p.invertTransform(local_pos, local_orn)
+            pos, orn = p.multiplyTransforms(com_pos, com_orn, inv_pos, inv_orn)
             return Pose(tuple(pos), tuple(orn))
         s = p.getLinkState(self.body, self.palm_link, computeForwardKinematics=True, physicsClientId=cid)
         return Pose(tuple(s[4]), tuple(s[5]))

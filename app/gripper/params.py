@@ -92,11 +92,12 @@ class JointParams:
                                                       "root_flexion": math.radians(-35), "tip": math.radians(-5)})
     upper_rad: dict = field(default_factory=lambda: {"root_lateral": math.radians(35),
                                                       "root_flexion": math.radians(95), "tip": math.radians(100)})
-    # Isotropic inertia added to each moving finger link (kg m^2). An explicit spring
-    # torque on a light link is unstable at 240 Hz once sqrt(K/I)*dt exceeds ~0.2;
-    # this keeps every finger mode below that. Statics (forces, angles, compliance)
-    # do not depend on inertia; the finger's own swing gets slower (tests show it).
-    armature_kgm2: float = 4e-4
+    # Isotropic inertia added to each moving finger link (kg m^2), like a rotor's
+    # reflected inertia. The explicit torque law is unstable once sqrt(K/I)*dt exceeds
+    # ~0.2; at 480 Hz this keeps every finger mode (air spring included) near 0.17.
+    # Statics (forces, angles, compliance) do not depend on it; dynamics slow a little:
+    # it is about four times the links' own inertia (see sim/world.py for the choice).
+    armature_kgm2: float = 1e-4
 
 
 @dataclass(frozen=True)
@@ -109,15 +110,14 @@ class PneumaticParams:
     polytropic_n: float = 1.2          # between isothermal (1.0) and adiabatic (1.4)
     # First-order flow lags through the valves at full opening, for a chamber of the
     # large bellow's volume (scaled by volume for the others); deflation is slower.
-    inflate_tau_s: float = 0.030
-    deflate_tau_s: float = 0.045
-    dead_time_s: float = 0.004         # valve switching delay (about one physics step)
+    inflate_tau_s: float = 0.025
+    deflate_tau_s: float = 0.035
+    dead_time_s: float = 0.004         # valve switching delay (two physics steps)
     # The board sizes each PWM duty to remove the fraction of the pressure error that
     # this closed-loop time constant asks for in one step, given what a fully open
     # valve can pass; large errors saturate at 100% (flow-limited).
-    closed_loop_tau_s: float = 0.015
+    closed_loop_tau_s: float = 0.010   # loop gain 0.19 per 480 Hz step: well damped
     sensor_noise_kpa: float = 0.3      # Honeywell SSC 60 psi: +/-0.25% FSS
-    reference_slew_kpa_per_s: float = 1500.0  # smooth mode switches
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,10 @@
 
 Supply: two pumps keep a pressure tank and a vacuum tank at constant pressure (the
 pumps are assumed to keep up). Each chamber has an inflate and an exhaust solenoid
-valve, driven by PWM; exhaust goes to the atmosphere, or to the vacuum tank when the
-reference is below atmospheric. A closed loop runs every physics step (240 Hz) on
+valve, driven by PWM. While regulating, exhaust goes to the vacuum tank: the duty is
+sized to the room towards that sink, so it lands on references above atmospheric as
+well, and a bellow deflates as fast as it inflates instead of stalling near 0 kPa.
+Vent opens the exhaust to the atmosphere. A closed loop runs every physics step (480 Hz) on
 noisy pressure-sensor readings: each PWM duty is the pressure change wanted this step
 (the error times 1 - exp(-dt / closed_loop_tau)) over the change a fully open valve
 would give, saturated at 100%. Valve commands take effect after the dead time.
@@ -51,7 +53,6 @@ class ControlBoard:
         self.pressure_abs = np.full(n, self.atm)      # true chamber pressure, kPa abs
         self.reference_kpa = np.zeros(n)              # commanded, gauge
         self._reference_abs = np.full(n, self.atm)    # commanded, abs
-        self._active_abs = np.full(n, self.atm)       # after slew limiting
         self.mode = np.full(n, ValveMode.VENT, dtype=np.int8)
         self.measured_kpa = np.zeros(n)
         self._volume: np.ndarray | None = None
@@ -62,9 +63,7 @@ class ControlBoard:
         self._full_in = -np.expm1(self._log_keep_in)
         self._full_out = -np.expm1(self._log_keep_out)
         self._loop_gain = 1 - np.exp(-dt / params.closed_loop_tau_s)
-        self._max_slew = params.reference_slew_kpa_per_s * dt
         self._supply_abs = self.atm + params.supply_kpa
-        self._slewing = False
         self._update_masks()
         delay = max(0, int(round(params.dead_time_s / dt)))
         idle = (np.zeros(n), np.zeros(n), np.full(n, self.atm))
@@ -75,33 +74,27 @@ class ControlBoard:
         """True gauge pressures (what the physics feels)."""
         return self.pressure_abs - self.atm
 
-    @property
-    def active_reference_kpa(self) -> np.ndarray:
-        return self._active_abs - self.atm
-
     def set_reference(self, reference_kpa, mode: ValveMode = ValveMode.REGULATE, chambers=None) -> None:
         p = self.params
         idx = slice(None) if chambers is None else chambers
         self.reference_kpa[idx] = np.clip(reference_kpa, p.min_kpa, p.max_kpa)
         self._reference_abs[idx] = self.reference_kpa[idx] + self.atm
         self.mode[idx] = mode
-        self._slewing = True
         self._update_masks()
 
     def hold(self, chambers=None) -> None:
         """Shut both valves; on leaving Holding, regulation starts from the trapped pressure."""
         idx = slice(None) if chambers is None else chambers
         self.mode[idx] = ValveMode.HOLD
-        self._reference_abs[idx] = self._active_abs[idx] = self.pressure_abs[idx]
+        self._reference_abs[idx] = self.pressure_abs[idx]
         self.reference_kpa[idx] = self.pressure_abs[idx] - self.atm
         self._update_masks()
 
     def _update_masks(self) -> None:
         self._regulate = (self.mode == ValveMode.REGULATE).astype(float)
         self._vent = (self.mode == ValveMode.VENT).astype(float)
-        # Exhaust to the vacuum tank only while regulating below atmospheric.
-        below = (self.mode == ValveMode.REGULATE) & (self._active_abs < self.atm)
-        self._sink_abs = np.where(below, self.atm + self.params.vacuum_kpa, self.atm)
+        regulating = self.mode == ValveMode.REGULATE
+        self._sink_abs = np.where(regulating, self.atm + self.params.vacuum_kpa, self.atm)
 
     def step(self, volumes_m3: np.ndarray) -> np.ndarray:
         """Advance one physics step given the chamber volumes now; returns gauge kPa."""
@@ -117,14 +110,9 @@ class ControlBoard:
 
     def _controller(self):
         """PWM duties (inflate, exhaust) and the exhaust sink of every chamber, from sensors."""
-        if self._slewing:
-            gap = self._reference_abs - self._active_abs
-            self._active_abs += np.clip(gap, -self._max_slew, self._max_slew)
-            self._slewing = bool(np.any(np.abs(gap) > self._max_slew))
-            self._update_masks()
         measured = self.pressure_abs + self.rng.normal(0.0, self.params.sensor_noise_kpa, self.pressure_abs.shape)
         self.measured_kpa = measured - self.atm
-        wanted = (self._active_abs - measured) * self._loop_gain
+        wanted = (self._reference_abs - measured) * self._loop_gain
         up = wanted > 0
         # The change a fully open valve would make this step, towards supply or sink.
         room = np.where(up, (self._supply_abs - measured) * self._full_in, (measured - self._sink_abs) * self._full_out)

@@ -15,6 +15,12 @@ from app.spatial import Pose
 def mount_on_stand(world: World, pose: Pose = Pose((0.0, 0.0, 0.5)), params: GripperParams = GripperParams(),
                    rng: np.random.Generator | None = None) -> Gripper:
     """Load the gripper with its palm fixed at `pose` (the palm frame is the flange frame)."""
+    return mount_on_stands(world, {"stand": pose}, params, rng)["stand"]
+
+
+def mount_on_stands(world: World, poses: dict[str, Pose], params: GripperParams = GripperParams(),
+                    rng: np.random.Generator | None = None) -> dict[str, Gripper]:
+    """Several grippers on fixed stands, driven by one control board."""
     path = STANDALONE_PATH
     if params != GripperParams():  # non-default geometry: write its own file
         import tempfile
@@ -22,5 +28,6 @@ def mount_on_stand(world: World, pose: Pose = Pose((0.0, 0.0, 0.5)), params: Gri
         handle.write(standalone_urdf(params))
         handle.close()
         path = handle.name
-    body = p.loadURDF(str(path), pose.position, pose.orientation, useFixedBase=True, physicsClientId=world.cid)
-    return GripperSystem(world, {"stand": body}, params, rng).grippers["stand"]
+    bodies = {name: p.loadURDF(str(path), pose.position, pose.orientation, useFixedBase=True,
+                               physicsClientId=world.cid) for name, pose in poses.items()}
+    return GripperSystem(world, bodies, params, rng).grippers

@@ -1,10 +1,12 @@
 """The physics world: one PyBullet client, a fixed step, and the simulation clock.
 
-Physics runs at a fixed 240 Hz. That is PyBullet's default rate, the one its solver
-and contact parameters are tuned for, and the rate at which the towel parameters in
-DESIGN.md §4 were measured stable. Controllers that must act every physics step (the
-pneumatic gripper's torque law, TORQUE_CONTROL lasts one step only) register a
-per-step hook; behaviour trees tick at the slower control rate (see `control_dt`).
+Physics runs at a fixed 480 Hz. The gripper's torque law is explicit (TORQUE_CONTROL,
+applied before every step), and a spring on a light link is stable only while
+sqrt(K/I)*dt stays below ~0.2. At 240 Hz the fingers would need so much added inertia
+(armature, see gripper/params.py) that they lag their own bellows and pressure
+tracking stops at 3.9 Hz; at 480 Hz a quarter of that armature suffices and tracking
+reaches the paper's 5 Hz (`run.py experiment tracking`). Per-step controllers register
+a hook; behaviour trees tick at the slower control rate (see `control_dt`).
 """
 from __future__ import annotations
 
@@ -18,10 +20,10 @@ import pybullet_data
 
 @dataclass(frozen=True)
 class WorldConfig:
-    physics_dt: float = 1.0 / 240.0
+    physics_dt: float = 1.0 / 480.0
     # Behaviour trees and arm set-points update at 60 Hz: fast enough to track ruckig
     # trajectories with velocity feed-forward, slow enough that the Python tick costs
-    # a small fraction of the four physics steps between ticks (see `run.py bench sim`).
+    # a small fraction of the physics steps between ticks (see `run.py bench sim`).
     control_dt: float = 1.0 / 60.0
     gravity: float = -9.81
     solver_iterations: int = 50

@@ -1,0 +1,106 @@
+"""tracking (paper Fig. 8): square-wave pressure references on both grippers, one
+wave per interval, intervals from 1.3 s down by 0.08 s per wave; the schedule ends
+with the first interval below 0.2 s (0.18 s, 5.6 Hz), so that the paper's "up to
+5 Hz" is inside it. A wave is one cycle (reference high for half the interval, low
+for the other half); it is tracked when the measured (sensor) pressure comes within
+`TOLERANCE_KPA` of the high and of the low reference during their halves.
+
+Groups: 1 both grippers open and close together (middle and tip bellows);
+2 both swing the same way; 3 they swing opposite ways (lateral pair, +/- half)."""
+from __future__ import annotations
+
+import numpy as np
+
+from app.experiments.common import STAND_POSE, new_figure
+from app.gripper.modes import Pressures
+from app.gripper.stand import mount_on_stands
+from app.sim.world import World
+from app.spatial import Pose
+
+DESCRIPTION = "Fig. 8: pressure tracking of square waves, intervals 1.3 s down by 0.08 s"
+PAPER = {"max_tracked_hz": 5.0, "first_interval_s": 1.3, "interval_step_s": 0.08, "last_interval_below_s": 0.2}
+TOLERANCE_KPA = 3.0
+HIGH_KPA = 100.0
+
+
+def intervals() -> list[float]:
+    out, interval = [], 1.3
+    while True:
+        out.append(round(interval, 4))
+        if interval < 0.2:
+            return out
+        interval -= 0.08
+
+
+def _refs(group: int, gripper_index: int, high: bool) -> tuple[float, float, float, float]:
+    if group == 1:
+        p = HIGH_KPA if high else 0.0
+        return (p, p, 0.0, 0.0)
+    sign = 1.0 if high else -1.0
+    if group == 3 and gripper_index == 1:
+        sign = -sign
+    d = sign * HIGH_KPA
+    return (0.0, 0.0, d / 2, -d / 2)
+
+
+def run(args=None) -> dict:
+    world = World()
+    poses = {"left": STAND_POSE, "right": Pose((0.5, 0.0, 0.6), STAND_POSE.orientation)}
+    grippers = list(mount_on_stands(world, poses, rng=np.random.default_rng(0)).values())
+    board = grippers[0].system.board
+    dt = world.config.physics_dt
+    watched = [1, 2]  # per gripper, chambers of finger a to log: root_middle and root_pos
+    groups = {}
+    for group in (1, 2, 3):
+        waves, trace = [], {"t": [], "reference": [], "measured": []}
+        for interval in intervals():
+            reached = []
+            for high in (True, False):
+                for i, g in enumerate(grippers):
+                    g.command(Pressures(_refs(group, i, high)))
+                best = np.full((len(grippers), 2), np.inf)
+                for _ in range(max(1, round(interval / 2 / dt))):
+                    world.step()
+                    for i, g in enumerate(grippers):
+                        chambers = np.arange(g.chambers.start, g.chambers.stop)[watched]
+                        error = np.abs(board.measured_kpa[chambers] - board.reference_kpa[chambers])
+                        best[i] = np.minimum(best[i], error)
+                    c = grippers[0].chambers.start + (1 if group == 1 else 2)
+                    trace["t"].append(world.sim_time)
+                    trace["reference"].append(float(board.reference_kpa[c]))
+                    trace["measured"].append(float(board.measured_kpa[c]))
+                relevant = best[:, 0] if group == 1 else best[:, 1]
+                reached.append(bool(np.all(relevant < TOLERANCE_KPA)))
+            waves.append({"interval_s": interval, "frequency_hz": 1.0 / interval, "reached": all(reached)})
+        groups[str(group)] = {"waves": waves, "trace": trace}
+    world.close()
+    max_hz = 0.0
+    for i, interval in enumerate(intervals()):
+        if all(groups[g]["waves"][i]["reached"] for g in groups):
+            max_hz = 1.0 / interval
+        else:
+            break
+    return {"groups": groups, "max_tracked_hz": max_hz, "tolerance_kpa": TOLERANCE_KPA, "paper": PAPER}
+
+
+def report(result: dict) -> str:
+    lines = ["interval (s)  freq (Hz)  group1  group2  group3"]
+    for i, interval in enumerate(intervals()):
+        marks = ["yes" if result["groups"][g]["waves"][i]["reached"] else "NO" for g in ("1", "2", "3")]
+        lines.append(f"{interval:12.2f} {1 / interval:10.2f}  " + "  ".join(f"{m:>6}" for m in marks))
+    lines.append(f"max tracked frequency: ours {result['max_tracked_hz']:.2f} Hz, "
+                 f"paper {result['paper']['max_tracked_hz']:.1f} Hz (within {result['tolerance_kpa']} kPa)")
+    return "\n".join(lines)
+
+
+def plot(result: dict, path: str) -> None:
+    fig, axes = new_figure(3, 1, (11, 7))
+    for ax, (group, data) in zip(axes[:, 0], result["groups"].items()):
+        tr = data["trace"]
+        ax.plot(tr["t"], tr["reference"], "k--", lw=0.8, label="reference")
+        ax.plot(tr["t"], tr["measured"], lw=0.8, label="measured")
+        ax.set(ylabel="kPa", title=f"group {group}")
+        ax.legend(fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)

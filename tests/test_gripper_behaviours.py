@@ -1,0 +1,34 @@
+"""The gripper's behaviour-tree nodes, ticked as a task would tick them."""
+import py_trees
+from py_trees.common import Status
+
+from app.behaviours import CloseGripper, OpenGripper, SetGripperMode
+from app.gripper.modes import AbAd, Holding
+from app.gripper.stand import mount_on_stand
+
+
+def tick_until_done(world, root, seconds=5.0):
+    root.setup_with_descendants()
+    while world.sim_time < seconds:
+        root.tick_once()
+        if root.status != Status.RUNNING:
+            return root.status
+        world.step_control_period()
+    return root.status
+
+
+def test_open_close_hold_sequence_succeeds_and_leaves_the_gripper_closed(world):
+    gripper = mount_on_stand(world)
+    tree = py_trees.composites.Sequence("grasp", memory=True, children=[
+        OpenGripper("open", gripper), CloseGripper("close", gripper), SetGripperMode("hold", gripper, Holding())])
+    assert tick_until_done(world, tree) == Status.SUCCESS
+    assert gripper.joint_angles()["a_root_flexion"] > 1.2  # closed (Power)
+    assert gripper.system.board.mode[0] == 1  # valves shut
+
+
+def test_settling_that_cannot_happen_fails_with_a_reason(world):
+    gripper = mount_on_stand(world)
+    # The supply tank (200 kPa) can reach the 120 kPa limit, but not within 10 ms.
+    node = SetGripperMode("close fast", gripper, AbAd(60, 0, 80), timeout_s=0.01)
+    assert tick_until_done(world, node) == Status.FAILURE
+    assert "did not settle" in node.feedback_message
