@@ -31,6 +31,8 @@ def main(argv: list[str]) -> int:
     try:
         if argv[:1] == ["bench"]:
             return _bench(argv[1:])
+        if argv[:1] == ["experiment"]:
+            return _experiment(argv[1:])
         return _tasks(argv)
     except (UsageError, TaskLoadError, ConditionError, BatchSetupError) as e:
         print(f"run.py: error: {e}", file=sys.stderr)
@@ -41,8 +43,8 @@ def main(argv: list[str]) -> int:
 
 
 def _task_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="run.py", description="BHG-6 dual-arm simulator. Sub-commands: "
-                "'run.py bench sim'. Without --trials, runs one trial of TASK.")
+    p = _Parser(prog="run.py", description="BHG-6 dual-arm simulator. Sub-commands: 'run.py bench "
+                "{sim,gripper}', 'run.py experiment NAME'. Without --trials, runs one trial of TASK.")
     p.add_argument("task", nargs="?", help="built-in task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the built-in tasks")
     p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")
@@ -144,6 +146,31 @@ def _bench(argv: list[str]) -> int:
         scenes = ("arms", "full") if args.scene == "both" else (args.scene,)
         result = run_sim_bench(repeats=args.repeats, scenes=scenes)
     print(json.dumps(result, indent=2) if args.json else format_report(result))
+    return 0
+
+
+def _experiment(argv: list[str]) -> int:
+    from app import experiments
+
+    p = _Parser(prog="run.py experiment", description="The paper's experiments; ours beside the paper's numbers.")
+    p.add_argument("name", help=f"one of: {', '.join(experiments.NAMES)}")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the result into a PNG file")
+    known, _ = p.parse_known_args(argv)
+    if known.name not in experiments.NAMES:
+        raise UsageError(f"unknown experiment '{known.name}' (available: {', '.join(experiments.NAMES)})")
+    module = experiments.load(known.name)
+    if hasattr(module, "add_arguments"):
+        module.add_arguments(p)
+    args = p.parse_args(argv)
+    if args.plot:
+        folder = Path(args.plot).resolve().parent
+        if not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise UsageError(f"--plot: cannot write into {folder}")
+    result = module.run(args)
+    print(json.dumps(result, indent=2) if args.json else module.report(result))
+    if args.plot:
+        module.plot(result, args.plot)
     return 0
 
 

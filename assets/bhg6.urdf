@@ -32,12 +32,12 @@
   </link>
   <joint name="a_proximal_pad_mount" type="fixed">
     <parent link="a_proximal"/><child link="a_proximal_pad"/>
-    <origin xyz="0.01 0 0.035" rpy="0 0 0"/>
+    <origin xyz="0.01 0 0.0308" rpy="0 0 0"/>
   </joint>
   <link name="a_proximal_pad">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0025"/><inertia ixx="7.54167e-07" iyy="6.56667e-07" izz="1.04167e-07" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.056"/></geometry><material name="a_proximal_pad_m"><color rgba="0.25 0.25 0.27 1"/></material></visual>
-    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.056"/></geometry></collision>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0025"/><inertia ixx="5.72867e-07" iyy="4.75367e-07" izz="1.04167e-07" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.0476"/></geometry><material name="a_proximal_pad_m"><color rgba="0.25 0.25 0.27 1"/></material></visual>
+    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.0476"/></geometry></collision>
   </link>
   <joint name="a_tip" type="revolute">
     <parent link="a_proximal"/><child link="a_distal"/>
@@ -86,12 +86,12 @@
   </link>
   <joint name="b_proximal_pad_mount" type="fixed">
     <parent link="b_proximal"/><child link="b_proximal_pad"/>
-    <origin xyz="-0.01 0 0.035" rpy="0 0 0"/>
+    <origin xyz="-0.01 0 0.0308" rpy="0 0 0"/>
   </joint>
   <link name="b_proximal_pad">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0025"/><inertia ixx="7.54167e-07" iyy="6.56667e-07" izz="1.04167e-07" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.056"/></geometry><material name="b_proximal_pad_m"><color rgba="0.25 0.25 0.27 1"/></material></visual>
-    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.056"/></geometry></collision>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0025"/><inertia ixx="5.72867e-07" iyy="4.75367e-07" izz="1.04167e-07" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.0476"/></geometry><material name="b_proximal_pad_m"><color rgba="0.25 0.25 0.27 1"/></material></visual>
+    <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.004 0.022 0.0476"/></geometry></collision>
   </link>
   <joint name="b_tip" type="revolute">
     <parent link="b_proximal"/><child link="b_distal"/>

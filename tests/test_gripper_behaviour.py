@@ -40,8 +40,10 @@ def test_each_lateral_bellow_swings_the_finger_to_its_documented_side(world, gri
 def _blocked_force(world, gripper, command) -> float:
     """Total contact normal force of the fingers on a fixed block between them, N."""
     palm = gripper.palm_pose()
-    centre = np.array(palm.position) + quat_to_matrix(palm.orientation) @ np.array([0, 0, 0.095])
-    half = [0.012, 0.02, 0.03]
+    # Long enough (palm + 65 mm to past the fingertips) that the fingers close on it,
+    # not on each other.
+    centre = np.array(palm.position) + quat_to_matrix(palm.orientation) @ np.array([0, 0, 0.14])
+    half = [0.012, 0.02, 0.075]
     block = p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=world.cid),
                               -1, centre.tolist(), palm.orientation, physicsClientId=world.cid)
     gripper.command(command)
@@ -86,7 +88,8 @@ def _push_and_release(world, gripper, joint_name, force_n, seconds=0.6):
 
 
 def test_holding_springs_back_after_a_push_and_a_vented_finger_does_not(world, gripper):
-    gripper.command(AbAd(35, 0, 20))
+    gripper.command(Open(finger="b"))  # out of finger a's way
+    gripper.command(AbAd(35, 0, 20, finger="a"))
     world.run_for(1.5)
     held_angle = gripper.joint_angles()["a_root_flexion"]
     gripper.command(Holding())
@@ -94,7 +97,7 @@ def test_holding_springs_back_after_a_push_and_a_vented_finger_does_not(world, g
     assert peak >= math.radians(10)
     assert abs(after - held_angle) < math.radians(2)
 
-    gripper.command(AbAd(35, 0, 20))
+    gripper.command(AbAd(35, 0, 20, finger="a"))
     world.run_for(1.5)
     gripper.command(Vent())
     peak, after = _push_and_release(world, gripper, "a_root_flexion", force_n=4.0)
@@ -102,6 +105,7 @@ def test_holding_springs_back_after_a_push_and_a_vented_finger_does_not(world, g
 
 
 def test_fingertip_cartesian_target_is_reached_in_ab_ad(world, gripper):
+    gripper.command(Open(finger="b"))
     target = np.array([-0.01, 0.015, 0.16])  # finger a, gripper frame
     gripper.command(gripper.fingertip_target("a", target))
     world.run_for(1.5)

@@ -1,9 +1,11 @@
 """The gripper's behaviour-tree nodes, ticked as a task would tick them."""
+import numpy as np
 import py_trees
 from py_trees.common import Status
 
 from app.behaviours import CloseGripper, OpenGripper, SetGripperMode
 from app.gripper.modes import AbAd, Holding
+from app.gripper.pneumatics import ValveMode
 from app.gripper.stand import mount_on_stand
 
 
@@ -17,13 +19,21 @@ def tick_until_done(world, root, seconds=5.0):
     return root.status
 
 
+def fingertip_gap(gripper):
+    return float(np.linalg.norm(gripper.fingertip_world("a") - gripper.fingertip_world("b")))
+
+
 def test_open_close_hold_sequence_succeeds_and_leaves_the_gripper_closed(world):
     gripper = mount_on_stand(world)
+    opened = OpenGripper("open", gripper)
+    assert tick_until_done(world, opened) == Status.SUCCESS
+    open_gap = fingertip_gap(gripper)
     tree = py_trees.composites.Sequence("grasp", memory=True, children=[
-        OpenGripper("open", gripper), CloseGripper("close", gripper), SetGripperMode("hold", gripper, Holding())])
-    assert tick_until_done(world, tree) == Status.SUCCESS
-    assert gripper.joint_angles()["a_root_flexion"] > 1.2  # closed (Power)
-    assert gripper.system.board.mode[0] == 1  # valves shut
+        CloseGripper("close", gripper), SetGripperMode("hold", gripper, Holding())])
+    assert tick_until_done(world, tree, seconds=world.sim_time + 5) == Status.SUCCESS
+    assert fingertip_gap(gripper) < 0.3 * open_gap           # the fingers came together
+    assert min(gripper.pressures_kpa().values()) > 110       # Power: every chamber near 120 kPa
+    assert np.all(gripper.system.board.mode[gripper.chambers] == ValveMode.HOLD)
 
 
 def test_settling_that_cannot_happen_fails_with_a_reason(world):

@@ -1,5 +1,5 @@
-"""joint_fit (paper Fig. 6): pressure sweeps per joint, angles measured on the stand,
-a straight line fitted per joint. The model's torque law is linear in pressure, so
+"""joint_fit (paper Fig. 6): pressure sweeps per joint of finger a (finger b held open,
+out of its way), angles measured on the stand, a straight line fitted per joint. The model's torque law is linear in pressure, so
 what bends our lines is gravity on the fingers, the trapped-air spring and contact
 with joint limits; the paper's RMSE also carries its hardware's nonlinearity."""
 from __future__ import annotations
@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from app.experiments.common import STAND_POSE, linear_fit, new_figure
-from app.gripper.modes import Pressures
+from app.gripper.modes import Open, Pressures
 from app.gripper.stand import mount_on_stand
 from app.sim.world import World
 
@@ -33,6 +33,7 @@ def run(args=None) -> dict:
     gripper = mount_on_stand(world, STAND_POSE, rng=np.random.default_rng(0))
     maps = gripper.maps
     joints = {}
+    gripper.command(Open(finger="b"))  # out of the way: finger a sweeps its full range
     for joint, (pressures, chamber_refs) in sweeps().items():
         measured_p, angles = [], []
         for pressure in pressures:

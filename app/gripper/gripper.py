@@ -49,6 +49,9 @@ class Gripper:
         for f in FINGERS:
             for link in self.pad_links[f]:
                 p.changeDynamics(self.body, link, lateralFriction=self.params.pad_friction, physicsClientId=cid)
+            # A finger's two silicone pads meet in the inner corner when the tip bends far;
+            # the soft silicone squashes there instead of stopping the joint.
+            p.setCollisionFilterPair(self.body, self.body, *self.pad_links[f], 0, physicsClientId=cid)
             for part, inertia in inertias.items():
                 p.changeDynamics(self.body, self.link_ids[f"{f}_{part}"], localInertiaDiagonal=inertia,
                                  lateralFriction=self.params.link_friction, physicsClientId=cid)

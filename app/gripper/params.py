@@ -57,6 +57,11 @@ class GeometryParams:
     link_width_m: float = 0.022           # along y_G
     link_depth_m: float = 0.016           # along the closing direction
     pad_thickness_m: float = 0.004        # silicone (Ecoflex 00-30) on the inner face
+    # Where the pads cover each link, as fractions of the link length from its joint.
+    # The proximal pad stops 15 mm short of the PIP so the bending distal link clears
+    # it up to the tip's joint limit.
+    proximal_pad_span: tuple[float, float] = (0.10, 0.78)
+    distal_pad_span: tuple[float, float] = (0.15, 0.95)
     # Moment arms of each bellow about the joints it spans (m). Chosen with the
     # areas and pressures so that the blocked forces land near Table II.
     root_flexion_arm_m: float = 0.0112

@@ -28,6 +28,8 @@ def mount_on_stands(world: World, poses: dict[str, Pose], params: GripperParams 
         handle.write(standalone_urdf(params))
         handle.close()
         path = handle.name
-    bodies = {name: p.loadURDF(str(path), pose.position, pose.orientation, useFixedBase=True,
+    # Self-collision as on the arm: the two fingers meet instead of passing through.
+    flags = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
+    bodies = {name: p.loadURDF(str(path), pose.position, pose.orientation, useFixedBase=True, flags=flags,
                                physicsClientId=world.cid) for name, pose in poses.items()}
     return GripperSystem(world, bodies, params, rng).grippers

@@ -78,6 +78,10 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz, axis=None, limits
     return text + "  </joint>\n"
 
 
+def _span(span: tuple[float, float]) -> float:
+    return span[1] - span[0]
+
+
 def gripper_xml(params: GripperParams, prefix: str = "") -> str:
     """Links and joints of one gripper; its root link is `{prefix}palm`."""
     g, m, j = params.geometry, params.mass, params.joints
@@ -99,15 +103,17 @@ def gripper_xml(params: GripperParams, prefix: str = "") -> str:
             _box_link(f"{n}proximal", m.proximal_kg, (depth, width, g.proximal_length_m),
                       (0, 0, g.proximal_length_m / 2), LINK_RGBA, arm),
             _joint(f"{n}proximal_pad_mount", "fixed", f"{n}proximal", f"{n}proximal_pad",
-                   (s * (depth + pad) / 2, 0, g.proximal_length_m / 2)),
-            _box_link(f"{n}proximal_pad", m.pad_kg, (pad, width, 0.8 * g.proximal_length_m), (0, 0, 0), PAD_RGBA),
+                   (s * (depth + pad) / 2, 0, sum(g.proximal_pad_span) / 2 * g.proximal_length_m)),
+            _box_link(f"{n}proximal_pad", m.pad_kg, (pad, width, _span(g.proximal_pad_span) * g.proximal_length_m),
+                      (0, 0, 0), PAD_RGBA),
             _joint(f"{n}tip", "revolute", f"{n}proximal", f"{n}distal", (0, 0, g.proximal_length_m),
                    (0, s, 0), lim("tip")),
             _box_link(f"{n}distal", m.distal_kg, (depth, width, g.distal_length_m),
                       (0, 0, g.distal_length_m / 2), LINK_RGBA, arm),
             _joint(f"{n}distal_pad_mount", "fixed", f"{n}distal", f"{n}distal_pad",
-                   (s * (depth + pad) / 2, 0, 0.55 * g.distal_length_m)),
-            _box_link(f"{n}distal_pad", m.pad_kg, (pad, width, 0.8 * g.distal_length_m), (0, 0, 0), PAD_RGBA),
+                   (s * (depth + pad) / 2, 0, sum(g.distal_pad_span) / 2 * g.distal_length_m)),
+            _box_link(f"{n}distal_pad", m.pad_kg, (pad, width, _span(g.distal_pad_span) * g.distal_length_m),
+                      (0, 0, 0), PAD_RGBA),
         ]
     return "".join(parts)
 

@@ -48,6 +48,7 @@ class RGBDCamera:
         fy = (c.height / 2.0) / math.tan(math.radians(c.vertical_fov_deg) / 2.0)
         self.intrinsics = np.array([[fy, 0.0, c.width / 2.0], [0.0, fy, c.height / 2.0], [0.0, 0.0, 1.0]])
         self.world_from_camera = self._camera_pose()
+        self.before_capture: list = []  # callables that place visual-only bodies (bellows)
 
     def _camera_pose(self) -> np.ndarray:
         # The view matrix is column-major world->OpenGL-camera (looking down -z, y up);
@@ -58,6 +59,8 @@ class RGBDCamera:
 
     def capture(self) -> RGBDFrame:
         c = self.config
+        for hook in self.before_capture:
+            hook()
         _, _, rgba, depth_buffer, seg = p.getCameraImage(
             c.width, c.height, self._view, self._projection,
             renderer=p.ER_TINY_RENDERER, physicsClientId=self.cid)

@@ -15,6 +15,7 @@ import pybullet as p
 
 from app.arm.arm import Arm
 from app.arm.spec import ArmSpec
+from app.gripper.bellow_visuals import BellowVisuals
 from app.gripper.gripper import Gripper
 from app.gripper.system import GripperSystem
 from app.gripper.params import GripperParams
@@ -60,6 +61,7 @@ class SceneConfig:
     arm_spec: ArmSpec = ArmSpec()
     # A BHG-6 on each flange; None builds bare arms (flange-only scenes, benchmarks).
     gripper: GripperParams | None = GripperParams()
+    show_bellows: bool = True  # the paper's five-sphere bellows, placed before each render
     camera: CameraConfig = CameraConfig()
 
 
@@ -74,7 +76,13 @@ class Scene:
     grippers: dict[str, Gripper]
     camera: RGBDCamera
     home: dict[str, np.ndarray] = field(default_factory=dict)  # joint postures at the start
+    bellows: list[BellowVisuals] = field(default_factory=list)
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
+
+    def prepare_render(self) -> None:
+        """Bring visual-only parts (bellows) up to date before a frame is drawn."""
+        for visuals in self.bellows:
+            visuals.update()
 
     @property
     def table_top_z(self) -> float:
@@ -148,4 +156,8 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
         system = GripperSystem(world, {name: arm.body for name, arm in arms.items()}, config.gripper, board_rng)
         grippers = system.grippers
     camera = RGBDCamera(cid, config.camera, camera_rng)
-    return Scene(world, config, floor, table, torso, arms, grippers, camera, home)
+    scene = Scene(world, config, floor, table, torso, arms, grippers, camera, home)
+    if config.show_bellows:
+        scene.bellows = [BellowVisuals(g) for g in grippers.values()]
+        camera.before_capture.append(scene.prepare_render)
+    return scene

@@ -86,6 +86,7 @@ def tick_until_done(root: py_trees.behaviour.Behaviour, ctx: TaskContext, time_l
             check_health(ctx.scene)
             next_check += HEALTH_CHECK_PERIOD_S
         if realtime:  # in the GUI, play at wall-clock speed so a person can watch
+            ctx.scene.prepare_render()
             lag = world.sim_time - (time.perf_counter() - wall0)
             if lag > 0:
                 time.sleep(lag)
