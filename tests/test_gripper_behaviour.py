@@ -130,3 +130,23 @@ def test_minute_of_random_mode_commands_stays_finite_and_loses_energy(world, gri
     final = [s[1] for s in p.getJointStates(gripper.body, gripper.joints, physicsClientId=world.cid)]
     assert peak_speed < 30.0                     # no blow-up on the way
     assert np.max(np.abs(final)) < 1e-2          # and at rest once vented: no energy pumped in
+
+
+def test_mode_switches_ramp_the_bellow_torque_instead_of_stepping_it(world, gripper):
+    """Open -> Power is the largest switch there is (-50 to +120 kPa on every root bellow)."""
+    to_torque = gripper.system.actuation._pressure_to_torque
+    gripper.command(Open())
+    world.run_for(0.5)
+    joint = gripper.joint_names.index("a_root_flexion")
+    start = (to_torque @ gripper.system.board.pressure_kpa)[joint]
+    gripper.command(Power(1.0))
+    torques = []
+    for _ in range(100):
+        world.step()
+        torques.append((to_torque @ gripper.system.board.pressure_kpa)[joint])
+    torques = np.array(torques)
+    span = torques[-1] - start
+    assert span > 2.5  # N m
+    assert np.max(np.abs(np.diff(np.concatenate([[start], torques])))) < 0.2 * span
+    rise = np.argmax(torques > start + 0.9 * span) - np.argmax(torques > start + 0.1 * span)
+    assert rise * world.config.physics_dt > 0.010  # 10-90% over more than 10 ms
