@@ -6,9 +6,8 @@ vertical. Success: both flanges within 5 mm and 3 degrees of their targets, as t
 simulator has them when the tree finishes.
 """
 import numpy as np
-import py_trees
 
-from app.behaviours import MoveArmToPose
+from app.behaviours import MoveBothArms
 from app.sim.scene import FLANGE_DOWN
 from app.spatial import Pose, matrix_to_quat, quat_to_matrix
 from app.task_api import Condition, Task, Verdict
@@ -44,10 +43,8 @@ class Reach(Task):
     time_limit_s = 10.0
 
     def build_tree(self, ctx):
-        moves = [MoveArmToPose(f"move {side}", ctx.scene.arms[side], flange_target(ctx.conditions, side))
-                 for side in ("left", "right")]
-        return py_trees.composites.Parallel(
-            "reach both", policy=py_trees.common.ParallelPolicy.SuccessOnAll(), children=moves)
+        targets = {side: flange_target(ctx.conditions, side) for side in ("left", "right")}
+        return MoveBothArms("reach both", ctx.scene, targets, frame="flange")
 
     def judge(self, ctx):
         metrics, success = {}, True

@@ -7,7 +7,7 @@ import pybullet as p
 from app.arm.kinematics import ArmKinematics, IkTolerance
 from app.arm.spec import ArmSpec
 from app.sim.world import World
-from app.spatial import Pose, angle_between_deg
+from app.spatial import Pose, angle_between_deg, quat_to_matrix
 
 # Self-collision with EXCLUDE_PARENT: EXCLUDE_ALL_PARENTS would miss wrist-vs-shoulder
 # contacts (DESIGN.md §5). Not URDF_USE_INERTIA_FROM_FILE: the xArm file's tensors for
@@ -17,15 +17,18 @@ ARM_LOAD_FLAGS = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_P
 
 class Arm:
     def __init__(self, world: World, name: str, base: Pose, spec: ArmSpec = ArmSpec(),
-                 body_urdf: str | None = None):
+                 body_urdf: str | None = None, tcp_offset_m: float = 0.0):
         """`body_urdf`: what to load for the simulated body (e.g. the arm with its
-        gripper joined on the flange); the kinematics always use the bare arm."""
+        gripper joined on the flange); the kinematics always use the bare arm.
+        `tcp_offset_m`: the tool centre point's distance along the flange z axis."""
+        self.tcp_offset_m = tcp_offset_m
         self.world = world
         self.name = name
         self.base = base
         self.spec = spec
+        self.body_urdf = body_urdf or spec.urdf
         cid = world.cid
-        self.body = p.loadURDF(body_urdf or spec.urdf, base.position, base.orientation, useFixedBase=True,
+        self.body = p.loadURDF(self.body_urdf, base.position, base.orientation, useFixedBase=True,
                                flags=ARM_LOAD_FLAGS, physicsClientId=cid)
         infos = [p.getJointInfo(self.body, j, physicsClientId=cid)
                  for j in range(p.getNumJoints(self.body, physicsClientId=cid))]
@@ -53,6 +56,17 @@ class Arm:
         s = p.getLinkState(self.body, self.flange_link, computeForwardKinematics=True,
                            physicsClientId=self.world.cid)
         return Pose(tuple(s[4]), tuple(s[5]))
+
+    def tcp_pose(self) -> Pose:
+        return self.flange_to_tcp(self.flange_pose())
+
+    def flange_to_tcp(self, flange: Pose) -> Pose:
+        offset = quat_to_matrix(flange.orientation) @ np.array([0.0, 0.0, self.tcp_offset_m])
+        return Pose(tuple(np.add(flange.position, offset)), flange.orientation)
+
+    def tcp_to_flange(self, tcp: Pose) -> Pose:
+        offset = quat_to_matrix(tcp.orientation) @ np.array([0.0, 0.0, self.tcp_offset_m])
+        return Pose(tuple(np.subtract(tcp.position, offset)), tcp.orientation)
 
     @property
     def target(self) -> np.ndarray:

@@ -73,6 +73,24 @@ class ArmKinematics:
                 best, best_distance = q, distance
         return best
 
+    def candidates(self, target: Pose, q_near, tolerance: IkTolerance = IkTolerance(),
+                   random_seeds: int = 12) -> list[np.ndarray]:
+        """Distinct solutions from every seed, nearest `q_near` first (for callers that
+        must also pass other tests, e.g. collision-free)."""
+        q_near = np.asarray(q_near, dtype=float)
+        rng = np.random.default_rng(0)
+        seeds = [q_near, np.array(self.spec.rest_posture)] + [rng.uniform(self.lower, self.upper)
+                                                               for _ in range(random_seeds)]
+        found: list[np.ndarray] = []
+        for seed in seeds:
+            q = self._solve_from(seed, target, tolerance)
+            if q is None:
+                continue
+            q = self._nearest_equivalent(q, q_near)
+            if all(np.max(np.abs(q - other)) > 1e-2 for other in found):
+                found.append(q)
+        return sorted(found, key=lambda q: float(np.linalg.norm(q - q_near)))
+
     def _solve_from(self, seed, target: Pose, tol: IkTolerance, iterations: int = 60):
         target_pos = np.asarray(target.position, dtype=float)
         self._set(seed)

@@ -1,11 +1,14 @@
-"""Behaviours that move an arm along a timed joint trajectory.
+"""Behaviours that move arms by planned, collision-free, jerk-limited motion.
 
-Each move is solved when the behaviour starts (not when the tree is built), so a
-target that depends on what the robot has seen by then is read at the right time.
-The trajectory is sampled at the control rate and sent to the joint motors with
-velocity feed-forward; the move succeeds once the joints have settled on the goal.
-Expected failures (no IK solution, goal not reached) return FAILURE with the
-reason in `feedback_message`.
+Each move is planned when the behaviour starts (not when the tree is built), from
+where the robot really is, against the planning scene synced from the simulation
+(other arm, both grippers' fingers, table, torso, props). Joint-space goals go
+through OMPL and ruckig, rest to rest at every waypoint; straight-line moves go
+through per-waypoint IK and one path-timed profile. The trajectory is sampled at the
+control rate and sent to the joint motors with velocity feed-forward; the move
+succeeds once the joints have settled on the goal. Expected failures (no IK, goal in
+collision, no path within the budget, joints not settling) return FAILURE with the
+reason in `feedback_message`; planning never runs past its time budget.
 """
 from __future__ import annotations
 
@@ -17,70 +20,165 @@ from py_trees.common import Status
 
 from app.arm.arm import Arm
 from app.spatial import Pose
-from planners.trajectory import JointLimits, JointTrajectory, time_parametrise
+from planners.cartesian import cartesian_path
+from planners.ompl_planner import PlannerSettings, plan_joint_path
+from planners.planning_scene import planning_scene
+from planners.trajectory import JointLimits, time_parametrise, time_parametrise_path
 
 PoseSource = Union[Pose, Callable[[], Pose]]
+Goal = Union[Pose, np.ndarray, Callable[[], Union[Pose, np.ndarray]]]
 
 
-def arm_limits(arm: Arm) -> JointLimits:
-    s = arm.spec
-    return JointLimits(s.max_velocity, s.max_acceleration, s.max_jerk).scaled(s.speed_scale)
+def arm_limits(arms: list[Arm]) -> JointLimits:
+    parts = [JointLimits(a.spec.max_velocity, a.spec.max_acceleration, a.spec.max_jerk).scaled(a.spec.speed_scale)
+             for a in arms]
+    return JointLimits(*(tuple(v for part in parts for v in getattr(part, f)) for f in ("velocity", "acceleration",
+                                                                                         "jerk")))
 
 
-class FollowJointTrajectory(py_trees.behaviour.Behaviour):
-    """Moves `arm` to the joint goal given by `goal()`, along a ruckig trajectory."""
+class ArmMotion(py_trees.behaviour.Behaviour):
+    """Plans in `initialise` (subclasses' `plan()`), then tracks the trajectory."""
 
     settle_timeout_s = 1.0  # after the trajectory ends, time allowed to settle on the goal
 
-    def __init__(self, name: str, arm: Arm, goal: Callable[[], np.ndarray | None]):
+    def __init__(self, name: str, scene, sides: list[str], settings: PlannerSettings = PlannerSettings()):
         super().__init__(name)
-        self.arm = arm
-        self._goal = goal
-        self.trajectory: JointTrajectory | None = None
+        self.scene, self.sides, self.settings = scene, sides, settings
+        self.arms = [scene.arms[s] for s in sides]
+        self.trajectory = None
         self.goal_q: np.ndarray | None = None
+        self.tracking_error_rad = 0.0  # largest |commanded - actual| joint error so far
         self._t0 = 0.0
 
+    def plan(self):
+        """Return a trajectory over the concatenated joints of `self.arms`, or a reason (str)."""
+        raise NotImplementedError
+
     def initialise(self) -> None:
-        self.trajectory = None
-        self.goal_q = self._goal()
-        if self.goal_q is None:
+        self.feedback_message = ""
+        self.tracking_error_rad = 0.0
+        planning_scene(self.scene).sync()
+        planned = self.plan()
+        if isinstance(planned, str):
+            self.trajectory, self.feedback_message = None, planned
             return
-        start = self.arm.joint_positions()
-        self.trajectory = time_parametrise([start, self.goal_q], arm_limits(self.arm))
-        self._t0 = self.arm.world.sim_time
+        self.trajectory = planned
+        self.goal_q = planned.waypoints[-1]
+        self._t0 = self.scene.world.sim_time
+
+    def current(self) -> np.ndarray:
+        return np.concatenate([a.joint_positions() for a in self.arms])
 
     def update(self) -> Status:
         if self.trajectory is None:
             return Status.FAILURE
-        t = self.arm.world.sim_time - self._t0
+        t = self.scene.world.sim_time - self._t0
         q, v, _ = self.trajectory.sample(t)
-        self.arm.command(q, v)
+        # How far the joints are from what they were told to hold last tick.
+        held = np.concatenate([a.target for a in self.arms])
+        self.tracking_error_rad = max(self.tracking_error_rad, float(np.max(np.abs(held - self.current()))))
+        for i, arm in enumerate(self.arms):
+            arm.command(q[6 * i:6 * i + 6], v[6 * i:6 * i + 6])
         if t < self.trajectory.duration:
             return Status.RUNNING
-        if self.arm.reached(self.goal_q):
+        if all(arm.reached(self.goal_q[6 * i:6 * i + 6]) for i, arm in enumerate(self.arms)):
             return Status.SUCCESS
         if t > self.trajectory.duration + self.settle_timeout_s:
             self.feedback_message = "joints did not settle on the goal"
             return Status.FAILURE
         return Status.RUNNING
 
+    # --- shared planning steps ---------------------------------------------------------
+    def _joint_goal(self, arm: Arm, goal, frame: str, q_near) -> np.ndarray | str:
+        """A collision-free joint goal for one arm, nearest its start; or a reason."""
+        goal = goal() if callable(goal) else goal
+        if not isinstance(goal, Pose):
+            return np.asarray(goal, dtype=float)
+        flange = arm.tcp_to_flange(goal) if frame == "tcp" else goal
+        candidates = arm.kinematics.candidates(flange, q_near)
+        if not candidates:
+            return f"no IK solution for the {frame} of '{arm.name}' at {np.round(goal.position, 3).tolist()}"
+        world = planning_scene(self.scene).world
+        for q in candidates:
+            if world.is_valid({arm.name: q}):
+                return q
+        return f"every IK solution for '{arm.name}' at {np.round(goal.position, 3).tolist()} is in collision"
 
-class MoveArmToJoints(FollowJointTrajectory):
-    def __init__(self, name: str, arm: Arm, joints):
-        goal = np.asarray(joints, dtype=float)
-        super().__init__(name, arm, lambda: goal)
+    def _plan_to(self, goals: list[np.ndarray]):
+        world = planning_scene(self.scene).world
+        start = self.current()
+        goal = np.concatenate(goals)
+        lower = np.concatenate([a.lower for a in self.arms])
+        upper = np.concatenate([a.upper for a in self.arms])
+        result = plan_joint_path(world, self.sides, start, goal, lower, upper, self.settings)
+        self.last_plan = result
+        if not result.ok:
+            return result.message
+        return time_parametrise(result.path, arm_limits(self.arms))
 
 
-class MoveArmToPose(FollowJointTrajectory):
-    """Moves the flange of `arm` to `target` (a Pose, or a callable returning one)."""
+class MoveArmToJoints(ArmMotion):
+    def __init__(self, name: str, scene, side: str, joints, settings: PlannerSettings = PlannerSettings()):
+        super().__init__(name, scene, [side], settings)
+        self._joints = joints
 
-    def __init__(self, name: str, arm: Arm, target: PoseSource):
-        self._target = target
-        super().__init__(name, arm, self._solve)
+    def plan(self):
+        goal = self._joint_goal(self.arms[0], self._joints, "flange", self.current())
+        return goal if isinstance(goal, str) else self._plan_to([goal])
 
-    def _solve(self) -> np.ndarray | None:
-        pose = self._target() if callable(self._target) else self._target
-        q = self.arm.solve_ik(pose)
-        if q is None:
-            self.feedback_message = f"no IK solution for flange at {np.round(pose.position, 3).tolist()}"
-        return q
+
+class MoveArmToPose(ArmMotion):
+    """Moves one arm's flange (frame='flange') or tool centre point (frame='tcp') to
+    `target` (a Pose, or a callable returning one when the move starts)."""
+
+    def __init__(self, name: str, scene, side: str, target: PoseSource, frame: str = "flange",
+                 settings: PlannerSettings = PlannerSettings()):
+        super().__init__(name, scene, [side], settings)
+        self._target, self.frame = target, frame
+
+    def plan(self):
+        goal = self._joint_goal(self.arms[0], self._target, self.frame, self.current())
+        return goal if isinstance(goal, str) else self._plan_to([goal])
+
+
+class MoveBothArms(ArmMotion):
+    """Moves both arms at once, planned together over 12 joints and timed together
+    (they start and arrive at the same moment). `goals`: side -> Pose or joints."""
+
+    def __init__(self, name: str, scene, goals: dict[str, Goal], frame: str = "tcp",
+                 settings: PlannerSettings = PlannerSettings()):
+        super().__init__(name, scene, list(goals), settings)
+        self._goals, self.frame = goals, frame
+
+    def plan(self):
+        start = self.current()
+        joint_goals = []
+        for i, (side, goal) in enumerate(self._goals.items()):
+            q = self._joint_goal(self.arms[i], goal, self.frame, start[6 * i:6 * i + 6])
+            if isinstance(q, str):
+                return q
+            joint_goals.append(q)
+        return self._plan_to(joint_goals)
+
+
+class MoveLinear(ArmMotion):
+    """Moves one arm's flange in a straight line by `offset` (m, world frame), keeping
+    its orientation. `may_touch`: obstacles its gripper may touch on the way (a poke
+    into the table)."""
+
+    def __init__(self, name: str, scene, side: str, offset, may_touch: tuple[str, ...] = (),
+                 step_m: float = 0.005, settings: PlannerSettings = PlannerSettings()):
+        super().__init__(name, scene, [side], settings)
+        self.offset, self.may_touch, self.step_m = np.asarray(offset, dtype=float), may_touch, step_m
+
+    def plan(self):
+        arm = self.arms[0]
+        ps = planning_scene(self.scene)
+        allowed = frozenset().union(*(ps.gripper_touching(arm.name, o) for o in self.may_touch))
+        start = arm.flange_pose()
+        end = Pose(tuple(np.add(start.position, self.offset)), start.orientation)
+        path, reason = cartesian_path(arm.kinematics, ps.world, arm.name, self.current(), start, end,
+                                      self.step_m, allowed=allowed)
+        if path is None:
+            return f"straight move of '{arm.name}' by {np.round(self.offset, 3).tolist()} m refused: {reason}"
+        return time_parametrise_path(path, arm_limits(self.arms))

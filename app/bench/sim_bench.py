@@ -37,8 +37,8 @@ def _sweep_tree(scene, goals) -> py_trees.behaviour.Behaviour:
     for side, arm in scene.arms.items():
         moves = []
         for i in range(SWEEPS):
-            moves += [MoveArmToJoints(f"{side} out {i}", arm, goals[side]),
-                      MoveArmToJoints(f"{side} home {i}", arm, scene.home[side])]
+            moves += [MoveArmToJoints(f"{side} out {i}", scene, side, goals[side]),
+                      MoveArmToJoints(f"{side} home {i}", scene, side, scene.home[side])]
         per_arm.append(py_trees.composites.Sequence(f"{side} sweeps", memory=True, children=moves))
     return py_trees.composites.Parallel("both", policy=py_trees.common.ParallelPolicy.SuccessOnAll(),
                                         children=per_arm)

@@ -67,6 +67,9 @@ class GeometryParams:
     root_flexion_arm_m: float = 0.0112
     root_lateral_arm_m: float = 0.016
     tip_arm_m: float = 0.0070
+    # Tool centre point: on the gripper axis, where the fingertips meet in a pinch
+    # (palm + axis offset + most of the straight finger).
+    tcp_offset_m: float = 0.165
 
 
 @dataclass(frozen=True)

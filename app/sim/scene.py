@@ -77,6 +77,7 @@ class Scene:
     camera: RGBDCamera
     home: dict[str, np.ndarray] = field(default_factory=dict)  # joint postures at the start
     bellows: list[BellowVisuals] = field(default_factory=list)
+    planning: object = None  # planners.planning_scene.PlanningScene, built on first use
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
 
     def prepare_render(self) -> None:
@@ -144,7 +145,8 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
         body_urdf = arm_with_gripper_urdf(config.arm_spec.urdf, config.arm_spec.flange_link, config.gripper)
     for mount in config.arms:
         base = Pose(mount.base_position, rpy_to_quat(0.0, 0.0, mount.base_yaw_rad))
-        arm = Arm(world, mount.name, base, config.arm_spec, body_urdf)
+        tcp = config.gripper.geometry.tcp_offset_m if config.gripper is not None else 0.0
+        arm = Arm(world, mount.name, base, config.arm_spec, body_urdf, tcp)
         q_home = arm.kinematics.inverse(Pose(mount.home_flange_position, FLANGE_DOWN),
                                         config.arm_spec.rest_posture)
         if q_home is None:

@@ -1,0 +1,193 @@
+"""Collision checking for planning, on a physics-free copy of the rigid scene.
+
+A `CollisionWorld` is its own PyBullet DIRECT client: robots loaded from the same
+URDFs at the same base poses, obstacles copied shape by shape from the simulation.
+A check sets joint angles, runs collision detection and looks at every contact
+closer than the clearance margin. It never touches the simulated world.
+
+Pairs that may touch (never a collision):
+- links of one gripper with each other (fingers meet when they close);
+- pairs already in contact in the robot's reference posture (the allowed-collision
+  matrix, as MoveIt builds it from the default pose);
+- an attached object with the robot holding it;
+- pairs a caller allows for one motion (a poke into the table).
+Those fixed for good are switched off in the engine, so they cost nothing per check.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+
+from app.spatial import Pose
+
+
+ANY_LINK = -2  # in an allowed pair: every link of that body
+
+
+@dataclass
+class RobotModel:
+    name: str
+    body: int
+    joints: list[int]                    # the planned joints, in order
+    all_joints: list[int]                # every movable joint (fingers too)
+    gripper_links: set[int] = field(default_factory=set)
+    fixed_links: set[int] = field(default_factory=set)   # moved by no joint (base, mounting)
+
+
+@dataclass
+class Attachment:
+    body: int            # the copy in the collision world
+    robot: str
+    link: int
+    local: tuple         # object pose in the link frame (pos, orn)
+
+
+class CollisionWorld:
+    def __init__(self, margin_m: float = 0.002):
+        self.cid = p.connect(p.DIRECT)
+        self.margin_m = margin_m
+        # Contacts are reported up to this distance; only those inside the margin matter.
+        p.setPhysicsEngineParameter(contactBreakingThreshold=margin_m + 0.001, physicsClientId=self.cid)
+        self.robots: dict[str, RobotModel] = {}
+        self.obstacles: dict[str, int] = {}
+        self.attachments: dict[str, Attachment] = {}
+        self.checks = 0
+
+    # --- building -------------------------------------------------------------------
+    def add_robot(self, name: str, urdf: str, base: Pose, joint_names: list[str],
+                  gripper_link_prefixes: tuple[str, ...] = (), flags: int = 0) -> RobotModel:
+        cid = self.cid
+        body = p.loadURDF(urdf, base.position, base.orientation, useFixedBase=True, flags=flags,
+                          physicsClientId=cid)
+        infos = [p.getJointInfo(body, j, physicsClientId=cid) for j in range(p.getNumJoints(body, physicsClientId=cid))]
+        by_name = {i[1].decode(): i[0] for i in infos}
+        gripper = {i[0] for i in infos if i[12].decode().startswith(gripper_link_prefixes)} if gripper_link_prefixes else set()
+        fixed = {-1}
+        for i in infos:  # joints come parent-first: a fixed joint under a fixed link stays fixed
+            if i[2] == p.JOINT_FIXED and i[16] in fixed:
+                fixed.add(i[0])
+        robot = RobotModel(name, body, [by_name[n] for n in joint_names],
+                           [i[0] for i in infos if i[2] != p.JOINT_FIXED], gripper, fixed)
+        for a in gripper:  # fingers, pads and palm may touch each other
+            for b in gripper:
+                if a < b:
+                    p.setCollisionFilterPair(body, body, a, b, 0, physicsClientId=cid)
+        self.robots[name] = robot
+        return robot
+
+    def add_obstacle_copy(self, name: str, sim_cid: int, sim_body: int) -> int:
+        """Copy a rigid body's collision shapes and pose from the simulation (its base
+        link only: tables, boxes, props)."""
+        shapes = p.getCollisionShapeData(sim_body, -1, physicsClientId=sim_cid)
+        types, halves, radii, lengths, positions, orientations = [], [], [], [], [], []
+        for s in shapes:
+            types.append(s[2])
+            dims = s[3]
+            halves.append([d / 2 for d in dims] if s[2] == p.GEOM_BOX else [0, 0, 0])
+            radii.append(dims[0] if s[2] == p.GEOM_SPHERE else dims[1] if s[2] in (p.GEOM_CYLINDER, p.GEOM_CAPSULE) else 0)
+            lengths.append(dims[0] if s[2] in (p.GEOM_CYLINDER, p.GEOM_CAPSULE) else 0)
+            positions.append(s[5])
+            orientations.append(s[6])
+        if any(t not in (p.GEOM_BOX, p.GEOM_SPHERE, p.GEOM_CYLINDER, p.GEOM_CAPSULE) for t in types):
+            raise ValueError(f"obstacle '{name}': only boxes, spheres, cylinders and capsules can be copied")
+        col = p.createCollisionShapeArray(types, radii=radii, halfExtents=halves, lengths=lengths,
+                                          collisionFramePositions=positions,
+                                          collisionFrameOrientations=orientations, physicsClientId=self.cid)
+        pos, orn = p.getBasePositionAndOrientation(sim_body, physicsClientId=sim_cid)
+        # The base pose is the centre of mass; shape frames are given relative to it.
+        body = p.createMultiBody(0, col, -1, pos, orn, physicsClientId=self.cid)
+        self.obstacles[name] = body
+        return body
+
+    def move_obstacle(self, name: str, pose: Pose) -> None:
+        p.resetBasePositionAndOrientation(self.obstacles[name], pose.position, pose.orientation,
+                                          physicsClientId=self.cid)
+
+    def allow_reference_contacts(self) -> list[tuple]:
+        """Switch off the pairs touching right now (call with the robots in their
+        reference posture): robot-robot and robot-self pairs, and the contacts of a
+        robot's fixed links (those no joint moves: its mounting) with obstacles."""
+        cid = self.cid
+        p.performCollisionDetection(physicsClientId=cid)
+        robots = {r.body: r for r in self.robots.values()}
+        allowed = []
+        for c in p.getContactPoints(physicsClientId=cid):
+            if c[8] >= self.margin_m:
+                continue
+            both_robots = c[1] in robots and c[2] in robots
+            mounting = ((c[1] in robots and c[3] in robots[c[1]].fixed_links)
+                        or (c[2] in robots and c[4] in robots[c[2]].fixed_links))
+            if both_robots or mounting:
+                p.setCollisionFilterPair(c[1], c[2], c[3], c[4], 0, physicsClientId=cid)
+                allowed.append((c[1], c[3], c[2], c[4]))
+        return allowed
+
+    def attach(self, name: str, obstacle: str, robot: str, link: int) -> None:
+        """Carry an obstacle with a robot link from now on (a grasped rigid object)."""
+        cid = self.cid
+        body = self.obstacles[obstacle]
+        r = self.robots[robot]
+        link_state = p.getLinkState(r.body, link, computeForwardKinematics=True, physicsClientId=cid)
+        obj_pos, obj_orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+        inv_pos, inv_orn = p.invertTransform(link_state[4], link_state[5])
+        local = p.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)
+        for j in [-1] + list(range(p.getNumJoints(r.body, physicsClientId=cid))):
+            if j in r.gripper_links:
+                p.setCollisionFilterPair(body, r.body, -1, j, 0, physicsClientId=cid)
+        self.attachments[name] = Attachment(body, robot, link, local)
+
+    def detach(self, name: str) -> None:
+        a = self.attachments.pop(name)
+        r = self.robots[a.robot]
+        for j in r.gripper_links:
+            p.setCollisionFilterPair(a.body, r.body, -1, j, 1, physicsClientId=self.cid)
+
+    # --- queries -----------------------------------------------------------------------
+    def set_joints(self, robot: str, q, which: str = "planned") -> None:
+        r = self.robots[robot]
+        joints = r.joints if which == "planned" else r.all_joints
+        for j, v in zip(joints, q):
+            p.resetJointState(r.body, j, float(v), physicsClientId=self.cid)
+
+    def _carry_attachments(self) -> None:
+        cid = self.cid
+        for a in self.attachments.values():
+            s = p.getLinkState(self.robots[a.robot].body, a.link, computeForwardKinematics=True, physicsClientId=cid)
+            pos, orn = p.multiplyTransforms(s[4], s[5], *a.local)
+            p.resetBasePositionAndOrientation(a.body, pos, orn, physicsClientId=cid)
+
+    def colliding_pairs(self, allowed: frozenset = frozenset()) -> list[tuple]:
+        """(bodyA, linkA, bodyB, linkB, distance) of contacts closer than the margin
+        in the current configuration, except `allowed` (body, link, body, link) pairs
+        (ANY_LINK in an allowed pair matches every link of that body)."""
+        self.checks += 1
+        cid = self.cid
+        if self.attachments:
+            self._carry_attachments()
+        p.performCollisionDetection(physicsClientId=cid)
+        hits = []
+        for c in p.getContactPoints(physicsClientId=cid):
+            if c[8] >= self.margin_m:
+                continue
+            if allowed and _is_allowed(allowed, c[1], c[3], c[2], c[4]):
+                continue
+            hits.append((c[1], c[3], c[2], c[4], c[8]))
+        return hits
+
+    def is_valid(self, configuration: dict[str, np.ndarray], allowed: frozenset = frozenset()) -> bool:
+        for robot, q in configuration.items():
+            self.set_joints(robot, q)
+        return not self.colliding_pairs(allowed)
+
+    def close(self) -> None:
+        p.disconnect(physicsClientId=self.cid)
+
+
+def _is_allowed(allowed, body_a, link_a, body_b, link_b) -> bool:
+    for ba, la, bb, lb in allowed:
+        if ((ba == body_a and la in (ANY_LINK, link_a) and bb == body_b and lb in (ANY_LINK, link_b))
+                or (ba == body_b and la in (ANY_LINK, link_b) and bb == body_a and lb in (ANY_LINK, link_a))):
+            return True
+    return False

@@ -1,0 +1,132 @@
+"""Joint-space planning with OMPL 2.0.1 over one arm (6 joints) or both (12).
+
+A query names the robots it moves; everything else in the `CollisionWorld` stays
+where it is (the other arm is an obstacle). The path OMPL returns is simplified,
+then re-checked densely (every `dense_step_rad` of the largest joint change, with
+the clearance margin); a path that grazes is thrown away and planned again within
+the remaining time budget, never returned. Expected failures come back as a
+`PlanResult` with a status and a one-line reason, never as exceptions.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from planners.collision import CollisionWorld
+
+ou.setLogLevel(ou.LogLevel.LOG_WARN)
+
+PLANNERS = {"RRTConnect": og.RRTConnect, "PRMstar": og.PRMstar, "RRTstar": og.RRTstar, "BITstar": og.BITstar}
+
+
+@dataclass
+class PlanResult:
+    status: str                      # success | start_in_collision | goal_in_collision | no_solution
+    path: np.ndarray | None = None   # (N, dof) waypoints, start first
+    message: str = ""
+    plan_time_s: float = 0.0
+    attempts: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "success"
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    planner: str = "RRTConnect"
+    time_budget_s: float = 2.0
+    edge_step_rad: float = 0.02      # OMPL's validity checking resolution along edges
+    dense_step_rad: float = 0.004    # the final re-check
+    simplify_s: float = 0.05
+    try_direct: bool = True          # a straight edge that checks clear needs no planner
+
+
+def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
+    return {r: q[6 * i:6 * (i + 1)] for i, r in enumerate(robots)}
+
+
+def edge_valid(world: CollisionWorld, robots, a, b, step_rad, allowed=frozenset()) -> bool:
+    n = max(1, int(np.ceil(np.max(np.abs(b - a)) / step_rad)))
+    return all(world.is_valid(split(robots, a + (b - a) * (k / n)), allowed) for k in range(1, n + 1))
+
+
+def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset()) -> bool:
+    return world.is_valid(split(robots, path[0]), allowed) and all(
+        edge_valid(world, robots, a, b, step_rad, allowed) for a, b in zip(path[:-1], path[1:]))
+
+
+def describe_collision(world: CollisionWorld) -> str:
+    hits = world.colliding_pairs()
+    if not hits:
+        return "no contact"
+    names = {r.body: r.name for r in world.robots.values()} | {b: n for n, b in world.obstacles.items()}
+    a, la, b, lb, d = hits[0]
+    return f"{names.get(a, a)} link {la} touches {names.get(b, b)} link {lb} ({d * 1000:.1f} mm)"
+
+
+def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower, upper,
+                    settings: PlannerSettings = PlannerSettings(), allowed=frozenset()) -> PlanResult:
+    t0 = time.perf_counter()
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    if not world.is_valid(split(robots, start), allowed):
+        return PlanResult("start_in_collision", message=f"start in collision: {describe_collision(world)}",
+                          plan_time_s=time.perf_counter() - t0)
+    if not world.is_valid(split(robots, goal), allowed):
+        return PlanResult("goal_in_collision", message=f"goal in collision: {describe_collision(world)}",
+                          plan_time_s=time.perf_counter() - t0)
+    if settings.try_direct and edge_valid(world, robots, start, goal, settings.dense_step_rad, allowed):
+        return PlanResult("success", np.array([start, goal]), plan_time_s=time.perf_counter() - t0, attempts=0)
+    if settings.planner not in PLANNERS:
+        raise ValueError(f"unknown planner '{settings.planner}' (available: {', '.join(PLANNERS)})")
+
+    dof = len(start)
+    # Full-turn joints span 4 pi; plan within half a turn of where they are and go.
+    low = np.maximum(lower, np.minimum(start, goal) - np.pi)
+    high = np.minimum(upper, np.maximum(start, goal) + np.pi)
+    space = ob.RealVectorStateSpace(dof)
+    bounds = ob.RealVectorBounds(dof)
+    for i in range(dof):
+        bounds.setLow(i, float(low[i]))
+        bounds.setHigh(i, float(high[i]))
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(
+        lambda s: world.is_valid(split(robots, np.array([s[i] for i in range(dof)])), allowed))
+    info = setup.getSpaceInformation()
+    info.setStateValidityCheckingResolution(settings.edge_step_rad / space.getMaximumExtent())
+    # Any path meets an infinite cost threshold: every planner, the optimising ones
+    # too, stops at its first solution; the simplifier then shortens it.
+    objective = ob.PathLengthOptimizationObjective(info)
+    objective.setCostThreshold(ob.Cost(math.inf))
+    setup.setOptimizationObjective(objective)
+    start_state, goal_state = space.allocState(), space.allocState()
+    for i in range(dof):
+        start_state[i], goal_state[i] = float(start[i]), float(goal[i])
+    setup.setStartAndGoalStates(start_state, goal_state)
+
+    attempts = 0
+    while True:
+        remaining = settings.time_budget_s - (time.perf_counter() - t0)
+        if remaining <= 0.01:
+            return PlanResult("no_solution", message=f"no collision-free path found in {settings.time_budget_s:g} s "
+                              f"({settings.planner}, {attempts} attempts)", plan_time_s=time.perf_counter() - t0,
+                              attempts=attempts)
+        attempts += 1
+        setup.clear()
+        setup.setPlanner(PLANNERS[settings.planner](info))
+        setup.solve(remaining)
+        if not setup.haveExactSolutionPath():
+            continue
+        setup.simplifySolution(settings.simplify_s)
+        solution = setup.getSolutionPath()
+        path = np.array([[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())])
+        if path_valid(world, robots, path, settings.dense_step_rad, allowed):
+            return PlanResult("success", path, plan_time_s=time.perf_counter() - t0, attempts=attempts)
