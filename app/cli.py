@@ -131,14 +131,27 @@ def _summary_text(s: dict, out: Path) -> str:
 
 def _bench(argv: list[str]) -> int:
     p = _Parser(prog="run.py bench", description="Benchmarks that print numbers.")
-    p.add_argument("what", choices=["sim", "gripper"],
-                   help="sim: control loop vs bare physics; gripper: pneumatics + torque law per step")
+    p.add_argument("what", choices=["sim", "gripper", "planning"],
+                   help="sim: control loop vs bare physics; gripper: pneumatics + torque law per step; "
+                        "planning: OMPL planners on seeded dual-arm queries")
     p.add_argument("--json", action="store_true")
     p.add_argument("--repeats", type=_positive_int, default=3, help="measurement rounds (median reported)")
     p.add_argument("--scene", choices=["arms", "full", "both"], default="both",
-                   help="arms: no grippers; full: with both BHG-6 (default: both)")
+                   help="sim: arms (no grippers), full (both BHG-6) or both (default)")
+    p.add_argument("--queries", type=_positive_int, default=54, help="planning: number of queries (>= 3)")
+    p.add_argument("--planners", default="RRTConnect,PRMstar,RRTstar,BITstar", help="planning: comma-separated")
     args = p.parse_args(argv)
-    if args.what == "gripper":
+    if args.what == "planning":
+        from app.bench.planning_bench import format_report, run_planning_bench
+        from planners.ompl_planner import PLANNERS
+        chosen = [n.strip() for n in args.planners.split(",") if n.strip()]
+        unknown = [n for n in chosen if n not in PLANNERS]
+        if unknown or not chosen:
+            raise UsageError(f"--planners: unknown {', '.join(unknown) or '(none)'} (available: {', '.join(PLANNERS)})")
+        if args.queries < 3:
+            raise UsageError("--queries must be at least 3 (one per query family)")
+        result = run_planning_bench(args.queries, tuple(chosen))
+    elif args.what == "gripper":
         from app.bench.gripper_bench import format_report, run_gripper_bench
         result = run_gripper_bench(repeats=args.repeats)
     else:

@@ -58,16 +58,16 @@ def time_parametrise(waypoints, limits: JointLimits) -> JointTrajectory:
     waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
     dof = waypoints.shape[1]
     otg = ruckig.Ruckig(dof)
+    inp = ruckig.InputParameter(dof)  # reused: building one costs more than the solve
+    inp.current_velocity = inp.current_acceleration = [0.0] * dof
+    inp.target_velocity = inp.target_acceleration = [0.0] * dof
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = limits.velocity, limits.acceleration, limits.jerk
+    inp.synchronization = ruckig.Synchronization.Phase
     segments = []
     for a, b in zip(waypoints[:-1], waypoints[1:]):
-        if np.allclose(a, b, atol=1e-9):
+        if float(np.max(np.abs(b - a))) < 1e-9:
             continue
-        inp = ruckig.InputParameter(dof)
-        inp.current_position, inp.target_position = list(a), list(b)
-        inp.current_velocity = inp.current_acceleration = [0.0] * dof
-        inp.target_velocity = inp.target_acceleration = [0.0] * dof
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = limits.velocity, limits.acceleration, limits.jerk
-        inp.synchronization = ruckig.Synchronization.Phase
+        inp.current_position, inp.target_position = a.tolist(), b.tolist()
         traj = ruckig.Trajectory(dof)
         result = otg.calculate(inp, traj)
         if result not in (ruckig.Result.Working, ruckig.Result.Finished):

@@ -82,3 +82,19 @@ def test_readme_example_task_runs_and_succeeds(tmp_path):
     assert result.returncode == 0, result.stderr + result.stdout
     record = json.loads(result.stdout)
     assert record["task"] == "hover" and record["success"] is True
+
+
+def test_bench_planning_reports_every_family_and_dense_validity():
+    result = run_cli("bench", "planning", "--json", "--queries", "3", "--planners", "RRTConnect")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    families = report["planners"]["RRTConnect"]
+    assert set(families) == {"single_arm", "cluttered", "dual_arm"}
+    for stats in families.values():
+        assert stats["dense_valid_fraction"] in (None, 1.0)  # a returned path never grazes
+    assert report["checks_per_s"] > 0 and report["ruckig_us_per_segment"] > 0
+
+
+def test_bench_planning_refuses_an_unknown_planner():
+    result = run_cli("bench", "planning", "--planners", "Dijkstra")
+    assert result.returncode == 2 and "unknown Dijkstra" in result.stderr

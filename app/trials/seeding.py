@@ -21,9 +21,15 @@ class SeedStreams:
 def seed_everything(seed: int) -> SeedStreams:
     random.seed(seed)
     np.random.seed(seed % 2**32)
-    import ompl.util  # imported here: planning is not needed to seed the rest
+    from ompl import util as ou  # imported here: planning is not needed to seed the rest
 
-    ompl.util.RNG.setSeed(seed + 1)  # OMPL ignores a seed of 0
+    # After the first plan in a process OMPL logs an error on re-seeding, yet it does
+    # re-seed the generator that every new planner and sampler draws from (trials
+    # create theirs afresh), so the same seed gives the same paths: keep it quiet.
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(seed + 1)  # OMPL ignores a seed of 0
+    ou.setLogLevel(level)
     conditions, task, sensors = np.random.SeedSequence(seed).spawn(3)
     return SeedStreams(np.random.default_rng(conditions), np.random.default_rng(task),
                        np.random.default_rng(sensors))
