@@ -68,6 +68,7 @@ class World:
             p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.cid)
         self.step_count = 0
         self._step_hooks: list[Callable[[], None]] = []
+        self._period_hooks: list[Callable[[], None]] = []
         self._kinematics_cid: int | None = None
         self._closed = False
 
@@ -88,6 +89,11 @@ class World:
         """Run `hook()` before every physics step (torque laws, pressure dynamics)."""
         self._step_hooks.append(hook)
 
+    def add_period_hook(self, hook: Callable[[], None]) -> None:
+        """Run `hook()` after every control period's physics steps (grasp rules,
+        monitors: things that need not run at the physics rate)."""
+        self._period_hooks.append(hook)
+
     def step(self) -> None:
         """Advance one physics step."""
         for hook in self._step_hooks:
@@ -104,6 +110,8 @@ class World:
                 hook()
             p.stepSimulation(physicsClientId=cid)
             self.step_count += 1  # per step: hooks may read the clock
+        for hook in self._period_hooks:
+            hook()
 
     def run_for(self, seconds: float) -> None:
         """Advance whole control periods covering at least `seconds` of sim time."""

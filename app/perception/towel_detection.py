@@ -1,0 +1,110 @@
+"""Towel grasp points from one RGB-D frame (paper §III-C), in five steps:
+
+1. capture the frame;  2. HSV mask of the towel's blue ([100,100,50]-[130,255,255]);
+3. region of interest: the largest blue blob;  4. Canny edges of the blob;
+5. 2.5D: the towel's surface height is the median height of the deprojected blob
+(thousands of pixels: the camera's depth noise averages out), each edge pixel's ray
+is cut with that plane, and the minimum-area rectangle of those points is fitted in
+metric table coordinates, where perspective no longer skews it (a rectangle fitted
+in the image is off by centimetres for an oblique head camera). Its side midpoints
+are the grasp points, moved `inset_m` into the towel, as the paper sets them "more
+inside the towel".
+Of the two pairs of opposite midpoints, the one spread widest across the robot (world
+y) gives the left arm's point (larger y) and the right arm's.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from app.sim.camera import RGBDFrame, deproject
+
+HSV_LOW = (100, 100, 50)
+HSV_HIGH = (130, 255, 255)
+
+
+@dataclass
+class TowelDetection:
+    edge_midpoints_world: dict[str, np.ndarray]   # 'left' / 'right': on the towel edge
+    grasp_points_world: dict[str, np.ndarray]     # moved inset_m into the towel
+    rectangle: tuple                               # cv2.minAreaRect in table coordinates, mm
+    midpoints_px: dict[str, np.ndarray]           # the edge midpoints in the image
+    images: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def detect_towel(frame: RGBDFrame, inset_m: float = 0.025, keep_images: bool = False) -> TowelDetection | None:
+    """None when no towel is in view."""
+    bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)
+    mask = cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), HSV_LOW, HSV_HIGH)
+    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask)
+    if count < 2:
+        return None
+    blob = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    if stats[blob, cv2.CC_STAT_AREA] < 50:
+        return None
+    roi = np.where(labels == blob, 255, 0).astype(np.uint8)
+    edges = cv2.Canny(roi, 50, 150)
+    edge_px = np.column_stack(np.nonzero(edges)[::-1]).astype(float)  # (u, v)
+    blob_px = np.column_stack(np.nonzero(roi)[::-1]).astype(float)
+    surface_z = float(np.median(deproject(frame, blob_px)[:, 2]))
+    on_plane = _rays_to_plane(frame, edge_px, surface_z)
+    rectangle = cv2.minAreaRect((on_plane[:, :2] * 1000).astype(np.float32))  # mm keeps cv2 precise
+    corners = cv2.boxPoints(rectangle) / 1000
+    world_mid = [np.array([*(corners[i] + corners[(i + 1) % 4]) / 2, surface_z]) for i in range(4)]
+    pairs = [(0, 2), (1, 3)]
+    spread = [abs(world_mid[a][1] - world_mid[b][1]) for a, b in pairs]
+    a, b = pairs[int(np.argmax(spread))]
+    left, right = (a, b) if world_mid[a][1] > world_mid[b][1] else (b, a)
+    towel_centre = np.array([*np.array(rectangle[0]) / 1000, surface_z])
+    edge = {"left": world_mid[left], "right": world_mid[right]}
+    grasp = {}
+    for side, point in edge.items():
+        inward = towel_centre[:2] - point[:2]
+        inward /= np.linalg.norm(inward)
+        grasp[side] = np.array([point[0] + inward[0] * inset_m, point[1] + inward[1] * inset_m, point[2]])
+    midpoints_px = {side: _project(frame, point) for side, point in edge.items()}
+    detection = TowelDetection(edge, grasp, rectangle, midpoints_px)
+    if keep_images:
+        corners_px = np.array([_project(frame, np.array([*c, surface_z])) for c in corners])
+        detection.images = _step_images(bgr, mask, roi, edges, corners_px,
+                                        [midpoints_px["left"], midpoints_px["right"]], frame)
+    return detection
+
+
+def _rays_to_plane(frame: RGBDFrame, pixels: np.ndarray, z: float) -> np.ndarray:
+    """World points where the pixels' viewing rays meet the horizontal plane at z."""
+    k_inv = np.linalg.inv(frame.intrinsics)
+    rays_cam = (k_inv @ np.column_stack([pixels + 0.5, np.ones(len(pixels))]).T).T
+    rotation, origin = frame.world_from_camera[:3, :3], frame.world_from_camera[:3, 3]
+    rays = rays_cam @ rotation.T
+    t = (z - origin[2]) / rays[:, 2]
+    return origin + rays * t[:, None]
+
+
+def _project(frame: RGBDFrame, point: np.ndarray) -> np.ndarray:
+    cam = np.linalg.inv(frame.world_from_camera) @ np.append(point, 1.0)
+    uvw = frame.intrinsics @ cam[:3]
+    return uvw[:2] / uvw[2] - 0.5
+
+
+def _step_images(bgr, mask, roi, edges, corners, chosen, frame) -> dict[str, np.ndarray]:
+    x, y, w, h = cv2.boundingRect(roi)
+    overlay = bgr.copy()
+    cv2.drawContours(overlay, [np.round(corners).astype(int)], 0, (0, 255, 255), 1)
+    for m in chosen:
+        cv2.circle(overlay, tuple(int(c) for c in np.round(m)), 3, (0, 0, 255), -1)
+    depth = cv2.normalize(frame.depth_m, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
+    return {"1_capture": bgr, "1_depth": cv2.applyColorMap(depth, cv2.COLORMAP_VIRIDIS), "2_mask": mask,
+            "3_roi": cv2.rectangle(cv2.cvtColor(roi, cv2.COLOR_GRAY2BGR), (x, y), (x + w, y + h), (0, 0, 255), 1),
+            "4_edges": edges, "5_grasp_points": overlay}
+
+
+def write_images(detection: TowelDetection, folder: str | Path, prefix: str = "") -> None:
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, image in detection.images.items():
+        cv2.imwrite(str(folder / f"{prefix}{name}.png"), image)
