@@ -54,6 +54,7 @@ def _task_parser() -> argparse.ArgumentParser:
                    help="fix a task condition (repeatable)")
     p.add_argument("--gui", action="store_true", help="watch the trial in the PyBullet window")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    p.add_argument("--debug-dir", metavar="DIR", help="write perception debug images of a single trial into DIR")
     p.add_argument("--trials", type=_positive_int, help="run a batch of N trials (seeds S..S+N-1)")
     p.add_argument("--workers", type=_positive_int, help="batch worker processes (default: CPU count)")
     p.add_argument("--out", metavar="DIR", help="batch output folder (default: results/TASK-TIMESTAMP)")
@@ -82,11 +83,13 @@ def _tasks(argv: list[str]) -> int:
                 raise UsageError(f"--{flag} needs --trials")
         if args.resume:
             raise UsageError("--resume needs --trials")
-        record = run_trial(ref, args.seed, overrides, gui=args.gui)
+        if args.debug_dir:
+            _writable_folder(args.debug_dir, "--debug-dir")
+        record = run_trial(ref, args.seed, overrides, gui=args.gui, debug_dir=args.debug_dir)
         print(record.to_json() if args.json else _trial_text(record))
         return 0 if record.success else 1
-    if args.gui:
-        raise UsageError("--gui shows one trial; it cannot be combined with --trials")
+    if args.gui or args.debug_dir:
+        raise UsageError("--gui and --debug-dir are for one trial; they cannot be combined with --trials")
     if args.resume and not args.out:
         raise UsageError("--resume needs --out DIR (the batch to continue)")
     out = Path(args.out) if args.out else Path("results") / f"{task_class.name}-{time.strftime('%Y%m%d-%H%M%S')}"
@@ -185,6 +188,16 @@ def _experiment(argv: list[str]) -> int:
     if args.plot:
         module.plot(result, args.plot)
     return 0
+
+
+def _writable_folder(path: str, flag: str) -> None:
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"{flag}: cannot create {path}: {e.strerror}") from None
+    if not os.access(folder, os.W_OK):
+        raise UsageError(f"{flag}: cannot write into {path}")
 
 
 def _typed(kind, test, wanted):

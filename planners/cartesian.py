@@ -24,26 +24,54 @@ def slerp_matrix(r0: np.ndarray, r1: np.ndarray, f: float) -> np.ndarray:
     return (np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx) @ r0
 
 
-def cartesian_path(kinematics, world: CollisionWorld, robot: str, q_start, start: Pose, end: Pose,
-                   step_m: float = 0.005, max_joint_step_rad: float = 0.15,
-                   allowed: frozenset = frozenset()) -> tuple[np.ndarray | None, str]:
-    """(N x 6 joint waypoints, '') or (None, reason)."""
+def line_joint_path(kinematics, q_start, start: Pose, end: Pose, steps: int,
+                    max_joint_step_rad: float = 0.15) -> tuple[np.ndarray | None, str]:
+    """`steps` + 1 joint waypoints along the straight line (IK continuity only; the
+    caller checks collisions). Near a singularity the joints move fast for a small
+    step: a step is split (down to 1/8) before it counts as a jump."""
     p0, p1 = np.asarray(start.position), np.asarray(end.position)
     r0, r1 = quat_to_matrix(start.orientation), quat_to_matrix(end.orientation)
-    angle = np.linalg.norm(rotation_vector(r1 @ r0.T))
-    n = max(1, int(np.ceil(max(np.linalg.norm(p1 - p0) / step_m, angle / np.radians(2.0)))))
+
+    def solve(f, q_near):
+        pose = Pose(tuple(p0 + (p1 - p0) * f), matrix_to_quat(slerp_matrix(r0, r1, f)))
+        return kinematics.inverse(pose, q_near, random_seeds=0)
+
     q_prev = np.asarray(q_start, dtype=float)
     path = [q_prev]
-    for k in range(1, n + 1):
-        f = k / n
-        pose = Pose(tuple(p0 + (p1 - p0) * f), matrix_to_quat(slerp_matrix(r0, r1, f)))
-        q = kinematics.inverse(pose, q_prev, random_seeds=0)
-        if q is None:
-            return None, f"no IK solution {100 * f:.0f}% of the way along the line"
-        if np.max(np.abs(q - q_prev)) > max_joint_step_rad:
-            return None, f"joint jump of {np.degrees(np.max(np.abs(q - q_prev))):.0f} deg {100 * f:.0f}% of the way"
-        if not world.is_valid({robot: q}, allowed):
-            return None, f"collision {100 * f:.0f}% of the way along the line"
-        path.append(q)
-        q_prev = q
+    for k in range(1, steps + 1):
+        f0, f1 = (k - 1) / steps, k / steps
+        reached = None
+        for pieces in (1, 2, 4, 8):
+            q = q_prev
+            for j in range(1, pieces + 1):
+                candidate = solve(f0 + (f1 - f0) * j / pieces, q)
+                if candidate is None or np.max(np.abs(candidate - q)) > max_joint_step_rad:
+                    break
+                q = candidate
+            else:
+                reached = q
+                break
+        if reached is None:
+            if solve(f1, q_prev) is None:
+                return None, f"no IK solution {100 * f1:.0f}% of the way along the line"
+            return None, f"joint jump {100 * f1:.0f}% of the way along the line (singular?)"
+        path.append(reached)
+        q_prev = reached
     return np.array(path), ""
+
+
+def line_steps(start: Pose, end: Pose, step_m: float) -> int:
+    angle = np.linalg.norm(rotation_vector(quat_to_matrix(end.orientation) @ quat_to_matrix(start.orientation).T))
+    distance = np.linalg.norm(np.subtract(end.position, start.position))
+    return max(1, int(np.ceil(max(distance / step_m, angle / np.radians(2.0)))))
+
+
+def first_collision(world: CollisionWorld, robots: list[str], paths: list[np.ndarray],
+                    allowed: frozenset = frozenset()) -> str:
+    """'' when every waypoint (the robots' paths taken together) is clear, else why not."""
+    from planners.ompl_planner import describe_collision
+    n = len(paths[0])
+    for k in range(1, n):
+        if not world.is_valid({r: path[k] for r, path in zip(robots, paths)}, allowed):
+            return f"collision {100 * k / (n - 1):.0f}% of the way along the line: {describe_collision(world)}"
+    return ""

@@ -54,6 +54,7 @@ class CollisionWorld:
         self.obstacles: dict[str, int] = {}
         self.attachments: dict[str, Attachment] = {}
         self.checks = 0
+        self.last_hits: list[tuple] = []  # contacts that made the last check fail
 
     # --- building -------------------------------------------------------------------
     def add_robot(self, name: str, urdf: str, base: Pose, joint_names: list[str],
@@ -158,10 +159,12 @@ class CollisionWorld:
             pos, orn = p.multiplyTransforms(s[4], s[5], *a.local)
             p.resetBasePositionAndOrientation(a.body, pos, orn, physicsClientId=cid)
 
-    def colliding_pairs(self, allowed: frozenset = frozenset()) -> list[tuple]:
+    def colliding_pairs(self, allowed: frozenset = frozenset(), moving: set | None = None) -> list[tuple]:
         """(bodyA, linkA, bodyB, linkB, distance) of contacts closer than the margin
         in the current configuration, except `allowed` (body, link, body, link) pairs
-        (ANY_LINK in an allowed pair matches every link of that body)."""
+        (ANY_LINK in an allowed pair matches every link of that body). With `moving`
+        (body ids), only contacts involving one of those bodies count: a plan is not
+        answerable for two things it does not move touching each other."""
         self.checks += 1
         cid = self.cid
         if self.attachments:
@@ -171,15 +174,26 @@ class CollisionWorld:
         for c in p.getContactPoints(physicsClientId=cid):
             if c[8] >= self.margin_m:
                 continue
+            if moving is not None and c[1] not in moving and c[2] not in moving:
+                continue
             if allowed and _is_allowed(allowed, c[1], c[3], c[2], c[4]):
                 continue
             hits.append((c[1], c[3], c[2], c[4], c[8]))
         return hits
 
     def is_valid(self, configuration: dict[str, np.ndarray], allowed: frozenset = frozenset()) -> bool:
+        """Is this configuration of the named robots clear (others stay where they are)?"""
         for robot, q in configuration.items():
             self.set_joints(robot, q)
-        return not self.colliding_pairs(allowed)
+        moving = {self.robots[r].body for r in configuration}
+        moving |= {a.body for a in self.attachments.values() if a.robot in configuration}
+        self.last_hits = self.colliding_pairs(allowed, moving)
+        return not self.last_hits
+
+    def link_name(self, body: int, link: int) -> str:
+        if link == -1:
+            return "base"
+        return p.getJointInfo(body, link, physicsClientId=self.cid)[12].decode()
 
     def close(self) -> None:
         p.disconnect(physicsClientId=self.cid)

@@ -63,12 +63,14 @@ def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset(
 
 
 def describe_collision(world: CollisionWorld) -> str:
-    hits = world.colliding_pairs()
+    """The first contact that made the world's last check fail, in words."""
+    hits = world.last_hits
     if not hits:
         return "no contact"
     names = {r.body: r.name for r in world.robots.values()} | {b: n for n, b in world.obstacles.items()}
     a, la, b, lb, d = hits[0]
-    return f"{names.get(a, a)} link {la} touches {names.get(b, b)} link {lb} ({d * 1000:.1f} mm)"
+    return f"{names.get(a, a)} {world.link_name(a, la)} touches {names.get(b, b)} {world.link_name(b, lb)} " \
+           f"({d * 1000:.1f} mm)"
 
 
 def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower, upper,

@@ -13,8 +13,8 @@ RECORD_KEYS = {"task", "seed", "status", "success", "metrics", "conditions", "si
 def test_list_json_names_every_task():
     result = run_cli("--list", "--json")
     assert result.returncode == 0
-    tasks = json.loads(result.stdout)
-    assert {"name": "reach", "description": tasks[0]["description"]} in tasks
+    tasks = {t["name"]: t["description"] for t in json.loads(result.stdout)}
+    assert {"reach", "pick_towel"} <= set(tasks) and all(tasks.values())
 
 
 def test_single_trial_json_has_the_documented_keys():

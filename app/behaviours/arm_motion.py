@@ -20,7 +20,7 @@ from py_trees.common import Status
 
 from app.arm.arm import Arm
 from app.spatial import Pose
-from planners.cartesian import cartesian_path
+from planners.cartesian import first_collision, line_joint_path, line_steps
 from planners.ompl_planner import PlannerSettings, plan_joint_path
 from planners.planning_scene import planning_scene
 from planners.trajectory import JointLimits, time_parametrise, time_parametrise_path
@@ -162,23 +162,52 @@ class MoveBothArms(ArmMotion):
 
 
 class MoveLinear(ArmMotion):
-    """Moves one arm's flange in a straight line by `offset` (m, world frame), keeping
-    its orientation. `may_touch`: obstacles its gripper may touch on the way (a poke
-    into the table)."""
+    """Moves one arm's flange in a straight line by `offset` (m, world frame; or a
+    callable returning it when the move starts), keeping its orientation.
+    `may_touch`: obstacles its gripper may touch on the way (a poke into the table).
+    `speed_scale`: fraction of the arm's datasheet limits (default: the arm's own)."""
 
     def __init__(self, name: str, scene, side: str, offset, may_touch: tuple[str, ...] = (),
-                 step_m: float = 0.005, settings: PlannerSettings = PlannerSettings()):
+                 step_m: float = 0.005, speed_scale: float | None = None,
+                 settings: PlannerSettings = PlannerSettings()):
         super().__init__(name, scene, [side], settings)
-        self.offset, self.may_touch, self.step_m = np.asarray(offset, dtype=float), may_touch, step_m
+        self._offsets = {side: offset}
+        self.may_touch, self.step_m, self.speed_scale = may_touch, step_m, speed_scale
 
     def plan(self):
-        arm = self.arms[0]
         ps = planning_scene(self.scene)
-        allowed = frozenset().union(*(ps.gripper_touching(arm.name, o) for o in self.may_touch))
-        start = arm.flange_pose()
-        end = Pose(tuple(np.add(start.position, self.offset)), start.orientation)
-        path, reason = cartesian_path(arm.kinematics, ps.world, arm.name, self.current(), start, end,
-                                      self.step_m, allowed=allowed)
-        if path is None:
-            return f"straight move of '{arm.name}' by {np.round(self.offset, 3).tolist()} m refused: {reason}"
-        return time_parametrise_path(path, arm_limits(self.arms))
+        allowed = frozenset().union(*(ps.gripper_touching(side, o) for side in self.sides for o in self.may_touch))
+        starts, ends = {}, {}
+        for arm in self.arms:
+            offset = self._offsets[arm.name]
+            offset = np.asarray(offset() if callable(offset) else offset, dtype=float)
+            starts[arm.name] = arm.flange_pose()
+            ends[arm.name] = Pose(tuple(np.add(starts[arm.name].position, offset)), starts[arm.name].orientation)
+        steps = max(line_steps(starts[s], ends[s], self.step_m) for s in self.sides)
+        paths = []
+        for arm in self.arms:
+            path, reason = line_joint_path(arm.kinematics, arm.joint_positions(), starts[arm.name], ends[arm.name],
+                                           steps)
+            if path is None:
+                return f"straight move of '{arm.name}' refused: {reason}"
+            paths.append(path)
+        blocked = first_collision(ps.world, self.sides, paths, allowed)
+        if blocked:
+            return f"straight move of {' and '.join(self.sides)} refused: {blocked}"
+        limits = arm_limits(self.arms)
+        if self.speed_scale is not None:
+            limits = limits.scaled(self.speed_scale / self.arms[0].spec.speed_scale)
+        return time_parametrise_path(np.hstack(paths), limits)
+
+
+class MoveBothLinear(MoveLinear):
+    """Both arms in straight lines at once, checked together at every waypoint and
+    timed as one motion (a dual-arm lift of something they both hold).
+    `offsets`: side -> offset (or callable)."""
+
+    def __init__(self, name: str, scene, offsets: dict, may_touch: tuple[str, ...] = (),
+                 step_m: float = 0.005, speed_scale: float | None = None,
+                 settings: PlannerSettings = PlannerSettings()):
+        ArmMotion.__init__(self, name, scene, list(offsets), settings)
+        self._offsets = dict(offsets)
+        self.may_touch, self.step_m, self.speed_scale = may_touch, step_m, speed_scale

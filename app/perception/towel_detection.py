@@ -35,7 +35,7 @@ class TowelDetection:
     images: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def detect_towel(frame: RGBDFrame, inset_m: float = 0.025, keep_images: bool = False) -> TowelDetection | None:
+def detect_towel(frame: RGBDFrame, inset_m: float = 0.04, keep_images: bool = False) -> TowelDetection | None:
     """None when no towel is in view."""
     bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)
     mask = cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), HSV_LOW, HSV_HIGH)

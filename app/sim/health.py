@@ -30,6 +30,12 @@ def check_health(scene) -> None:
     for gripper in scene.grippers.values():
         if not np.all(np.isfinite(gripper.system.board.pressure_abs[gripper.chambers])):
             raise PhysicsError(f"gripper '{gripper.name}' chamber pressure is not finite")
+    if scene.towel is not None:
+        nodes = scene.towel.node_positions()
+        if not np.all(np.isfinite(nodes)):
+            raise PhysicsError("towel node positions are not finite")
+        if np.max(np.linalg.norm(nodes, axis=1)) > MAX_DISTANCE_M:
+            raise PhysicsError("towel nodes flew off: the soft body exploded")
     for body in scene.dynamic_bodies:
         pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         lin, _ = p.getBaseVelocity(body, physicsClientId=cid)

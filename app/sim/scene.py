@@ -18,9 +18,11 @@ from app.arm.spec import ArmSpec
 from app.gripper.bellow_visuals import BellowVisuals
 from app.gripper.gripper import Gripper
 from app.gripper.system import GripperSystem
+from app.gripper.towel_grasp import TowelGrasp
 from app.gripper.params import GripperParams
 from app.gripper.urdf import arm_with_gripper_urdf
 from app.sim.camera import CameraConfig, RGBDCamera
+from app.sim.towel import Towel, TowelConfig
 from app.sim.world import World
 from app.spatial import Pose, rpy_to_quat
 
@@ -62,6 +64,7 @@ class SceneConfig:
     # A BHG-6 on each flange; None builds bare arms (flange-only scenes, benchmarks).
     gripper: GripperParams | None = GripperParams()
     show_bellows: bool = True  # the paper's five-sphere bellows, placed before each render
+    towel: TowelConfig | None = None  # a towel on the table, settled before the task starts
     camera: CameraConfig = CameraConfig()
 
 
@@ -78,6 +81,8 @@ class Scene:
     home: dict[str, np.ndarray] = field(default_factory=dict)  # joint postures at the start
     bellows: list[BellowVisuals] = field(default_factory=list)
     planning: object = None  # planners.planning_scene.PlanningScene, built on first use
+    towel: Towel | None = None
+    towel_grasp: TowelGrasp | None = None  # the pinch model, part of the simulated physics
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
 
     def prepare_render(self) -> None:
@@ -162,4 +167,12 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
     if config.show_bellows:
         scene.bellows = [BellowVisuals(g) for g in grippers.values()]
         camera.before_capture.append(scene.prepare_render)
+    if config.towel is not None:
+        scene.towel = Towel(cid, config.towel, config.table.height_m)
+        if grippers:
+            scene.towel_grasp = TowelGrasp(scene.towel, grippers, table)
+            world.add_period_hook(scene.towel_grasp.update)
+        world.run_for(config.towel.settle_s)
+        # Ground truth for perception: the edge midpoints where the towel came to rest.
+        scene.towel.initial_edge_midpoints = scene.towel.edge_midpoints()
     return scene

@@ -32,6 +32,7 @@ class TaskContext:
     conditions: dict[str, Any]
     seed: int
     rng: np.random.Generator  # the task's own random stream, seeded from the trial seed
+    debug_dir: str | None = None  # where behaviours may write debug images (--debug-dir)
 
 
 class Task:

@@ -26,7 +26,8 @@ from app.trials.seeding import seed_everything
 HEALTH_CHECK_PERIOD_S = 0.1
 
 
-def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool = False) -> TrialRecord:
+def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool = False,
+              debug_dir: str | None = None) -> TrialRecord:
     wall_start = time.perf_counter()
     record = TrialRecord(task=ref.name or str(ref.file), seed=seed, status="error", success=False)
     world = None
@@ -39,7 +40,7 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
         record.conditions = conditions
         world = World(WorldConfig(gui=gui))
         scene = build_scene(world, task.scene_config(conditions), rng=streams.sensors)
-        ctx = TaskContext(world, scene, conditions, seed, streams.task)
+        ctx = TaskContext(world, scene, conditions, seed, streams.task, debug_dir)
         task.setup(ctx)
         py_trees.blackboard.Blackboard.clear()  # nothing leaks between trials in one process
         root = task.build_tree(ctx)

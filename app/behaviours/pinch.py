@@ -1,0 +1,37 @@
+"""Geometry of the paper's poke-and-pinch (§III-D) for one gripper at a towel edge."""
+from __future__ import annotations
+
+import numpy as np
+
+from app.gripper.modes import AbAd
+from app.spatial import Pose, matrix_to_quat
+
+# Ab/Ad postures: open in the pinch configuration (fingertips ~5 cm apart, tips bent
+# in), then closed past each other so the pads meet on whatever lies between them.
+PINCH_OPEN = AbAd(root_flexion_deg=-5.0, lateral_deg=0.0, tip_deg=25.0)
+PINCH_CLOSED = AbAd(root_flexion_deg=60.0, lateral_deg=0.0, tip_deg=90.0)  # full Ab/Ad squeeze
+PINCH_CLOSE_S = 0.6  # the fingers need this long to slide together over the towel
+
+
+def pinch_pose(point, inward_xy, approach_angle_deg: float, height_m: float) -> Pose:
+    """Tool-centre pose `height_m` above `point`: fingers closing along `inward_xy`
+    (horizontal, from the edge into the towel), the gripper axis tilted from
+    straight down by the approach angle about that closing axis (leaning away from
+    the robot), so that pressing on the table bends the fingers sideways, into their
+    lateral compliance."""
+    x = np.array([inward_xy[0], inward_xy[1], 0.0])
+    x /= np.linalg.norm(x)
+    down = np.array([0.0, 0.0, -1.0])
+    theta = np.radians(approach_angle_deg)
+    lean = np.cross(x, down)  # horizontal, along the edge
+    if lean[0] < 0:
+        lean = -lean  # lean away from the robot: the flange stays nearer the shoulders
+    z = down * np.cos(theta) + lean * np.sin(theta)
+    y = np.cross(z, x)
+    position = np.asarray(point, dtype=float) + np.array([0.0, 0.0, height_m])
+    return Pose(tuple(position), matrix_to_quat(np.column_stack([x, y, z])))
+
+
+def pinch_point(gripper) -> np.ndarray:
+    """Midway between the two fingertips, where a pinch closes (simulator state)."""
+    return (gripper.fingertip_world("a") + gripper.fingertip_world("b")) / 2

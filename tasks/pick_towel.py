@@ -1,0 +1,139 @@
+"""pick_towel: both grippers poke-and-pinch the towel at its edge midpoints and lift it
+(paper §III-C/D, §IV-C-c, Fig. 4 and 13).
+
+Procedure: the head camera finds the two grasp points; both arms go to pre-poke
+poses above them with the grippers inclined by the approach angle; the fingers open
+in the pinch configuration (Ab/Ad); each arm moves straight down to `poke_depth_mm`
+below the detected surface plus `vertical_error_mm` (positive presses deeper), the
+lateral compliance letting the fingers give; the fingers close (Ab/Ad), the valves
+shut (Holding) and both arms lift together; the towel is held for a second.
+
+Success, from simulator state: towel nodes inside both grippers' pinches, the
+lowest towel node at least 5 cm above the table after the hold, and no jam: the
+gripper-table force never above TABLE_FORCE_LIMIT_N (the damage threshold) and the
+palm never on the table.
+"""
+import dataclasses
+
+import numpy as np
+import py_trees
+from py_trees.common import ParallelPolicy
+
+from app.behaviours import DetectTowel, MoveBothArms, MoveBothLinear, SetGripperMode, WaitSim
+from app.behaviours.pinch import PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, pinch_point, pinch_pose
+from app.gripper.modes import Holding
+from app.sim.camera import CameraConfig
+from app.sim.contact_monitor import ContactMonitor
+from app.sim.scene import SceneConfig
+from app.sim.towel import TowelConfig
+from app.task_api import Condition, Task, Verdict
+
+SIDES = ("left", "right")
+PRE_POKE_HEIGHT_M = 0.06
+LIFT_M = 0.25                    # the towel hangs ~15 cm below two edge midpoints
+LIFT_SPREAD_M = 0.02             # each arm also moves this far outward: wrists clear, towel taut
+HOLD_S = 1.0
+POKE_SPEED = 0.08                # fraction of the arm's datasheet limits: a slow, careful press
+TABLE_FORCE_LIMIT_N = 40.0       # gripper-table contact force that would damage pads or table
+MIN_LIFT_M = 0.05
+HELD_RADIUS_M = 0.03             # a towel node this close to the pinch point (33 mm node spacing)
+
+
+class PickTowel(Task):
+    name = "pick_towel"
+    description = "Both grippers poke-and-pinch the towel's edge midpoints and lift it."
+    conditions = (
+        Condition("towel_x", 0.45, 0.40, 0.50, "m", randomise=True, doc="towel centre, world x"),
+        Condition("towel_y", 0.0, -0.04, 0.04, "m", randomise=True, doc="towel centre, world y"),
+        Condition("towel_yaw_deg", 0.0, -15.0, 15.0, "deg", randomise=True),
+        Condition("approach_angle_deg", 45.0, 0.0, 60.0, "deg", doc="gripper tilt from vertical"),
+        Condition("vertical_error_mm", 0.0, -60.0, 15.0, "mm", doc="extra press beyond the nominal target"),
+        Condition("poke_depth_mm", 25.0, 20.0, 30.0, "mm", doc="nominal target below the detected surface"),
+        Condition("camera_noise_mm", 11.0, 0.0, 20.0, "mm", doc="depth noise (Azure Kinect ~11 mm)"),
+        Condition("lateral_compliance", True, doc="off: the lateral DOF is pinned by a limiter"),
+    )
+    time_limit_s = 30.0
+
+    def scene_config(self, c):
+        towel = TowelConfig(centre_xy=(c["towel_x"], c["towel_y"]), yaw_rad=np.radians(c["towel_yaw_deg"]))
+        camera = CameraConfig(depth_noise_std_m=c["camera_noise_mm"] / 1000)
+        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera)
+
+    def setup(self, ctx):
+        scene = ctx.scene
+        self.monitors = {}
+        for side in SIDES:
+            gripper = scene.grippers[side]
+            if not ctx.conditions["lateral_compliance"]:
+                gripper.lock_lateral(True)
+            links = set(gripper.link_ids.values()) | {gripper.palm_link}
+            self.monitors[side] = ContactMonitor(scene.world.cid, gripper.body, links, scene.table)
+            scene.world.add_period_hook(self.monitors[side].sample)
+        self.palm_on_table = False
+        scene.world.add_period_hook(lambda: self._watch_palm(scene))
+
+    def _watch_palm(self, scene):
+        import pybullet as p
+        for gripper in scene.grippers.values():
+            if p.getContactPoints(gripper.body, scene.table, gripper.palm_link, -1, physicsClientId=scene.world.cid):
+                self.palm_on_table = True
+
+    def build_tree(self, ctx):
+        scene, c = ctx.scene, ctx.conditions
+        board = py_trees.blackboard.Client(name="pick_towel")
+        board.register_key("towel_detection", access=py_trees.common.Access.READ)
+
+        def grasp(side):
+            d = board.towel_detection
+            point, edge = d.grasp_points_world[side], d.edge_midpoints_world[side]
+            return point, point[:2] - edge[:2]
+
+        def pre_poke(side):
+            point, inward = grasp(side)
+            return pinch_pose(point, inward, c["approach_angle_deg"], PRE_POKE_HEIGHT_M)
+
+        def poke_offset(side):
+            surface_z = grasp(side)[0][2]
+            target_z = surface_z - (c["poke_depth_mm"] + c["vertical_error_mm"]) / 1000
+            return (0.0, 0.0, target_z - scene.arms[side].tcp_pose().position[2])
+
+        def both(name, make):
+            return py_trees.composites.Parallel(name, policy=ParallelPolicy.SuccessOnAll(),
+                                                children=[make(side) for side in SIDES])
+
+        return py_trees.composites.Sequence("pick towel", memory=True, children=[
+            DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
+            both("open to pinch", lambda s: SetGripperMode(f"open {s}", scene.grippers[s], PINCH_OPEN)),
+            MoveBothArms("pre-poke", scene, {s: (lambda s=s: pre_poke(s)) for s in SIDES}, frame="tcp"),
+            MoveBothLinear("poke", scene, {s: (lambda s=s: poke_offset(s)) for s in SIDES}, may_touch=("table",),
+                           speed_scale=POKE_SPEED),
+            both("pinch", lambda s: SetGripperMode(f"pinch {s}", scene.grippers[s], PINCH_CLOSED)),
+            WaitSim("fingers close", scene.world, PINCH_CLOSE_S),
+            both("hold", lambda s: SetGripperMode(f"hold {s}", scene.grippers[s], Holding())),
+            MoveBothLinear("lift", scene, {"left": (0.0, LIFT_SPREAD_M, LIFT_M), "right": (0.0, -LIFT_SPREAD_M, LIFT_M)},
+                           may_touch=("table",), speed_scale=0.15),
+            WaitSim("hold up", scene.world, HOLD_S),
+        ])
+
+    def judge(self, ctx):
+        scene = ctx.scene
+        nodes = scene.towel.node_positions()
+        lift = float(nodes[:, 2].min() - scene.table_top_z)
+        metrics = {"lift_height_m": lift}
+        held = {}
+        for side in SIDES:
+            near = np.linalg.norm(nodes - pinch_point(scene.grippers[side]), axis=1) < HELD_RADIUS_M
+            held[side] = bool(near.any()) and len(scene.towel_grasp.anchors[side]) > 0
+            metrics[f"attached_nodes_{side}"] = float(len(scene.towel_grasp.anchors[side]))
+            metrics[f"peak_table_force_{side}_n"] = self.monitors[side].peak_n
+        metrics["peak_table_force_n"] = max(m.peak_n for m in self.monitors.values())
+        metrics["palm_touched_table"] = float(self.palm_on_table)
+        board = py_trees.blackboard.Client(name="pick_towel judge")
+        board.register_key("towel_detection", access=py_trees.common.Access.READ)
+        if board.exists("towel_detection"):
+            truth = scene.towel.initial_edge_midpoints
+            errors = [min(np.linalg.norm(point[:2] - t[:2]) for t in truth.values())
+                      for point in board.towel_detection.edge_midpoints_world.values()]
+            metrics["detection_error_mm"] = 1000 * float(max(errors))
+        no_jam = metrics["peak_table_force_n"] <= TABLE_FORCE_LIMIT_N and not self.palm_on_table
+        return Verdict(all(held.values()) and lift >= MIN_LIFT_M and no_jam, metrics)
