@@ -55,6 +55,7 @@ def _task_parser() -> argparse.ArgumentParser:
     p.add_argument("--gui", action="store_true", help="watch the trial in the PyBullet window")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--debug-dir", metavar="DIR", help="write perception debug images of a single trial into DIR")
+    p.add_argument("--video", metavar="FILE.mp4", help="record a single trial from a camera beside the table")
     p.add_argument("--trials", type=_positive_int, help="run a batch of N trials (seeds S..S+N-1)")
     p.add_argument("--workers", type=_positive_int, help="batch worker processes (default: CPU count)")
     p.add_argument("--out", metavar="DIR", help="batch output folder (default: results/TASK-TIMESTAMP)")
@@ -85,11 +86,15 @@ def _tasks(argv: list[str]) -> int:
             raise UsageError("--resume needs --trials")
         if args.debug_dir:
             _writable_folder(args.debug_dir, "--debug-dir")
-        record = run_trial(ref, args.seed, overrides, gui=args.gui, debug_dir=args.debug_dir)
+        if args.video:
+            if not args.video.lower().endswith(".mp4"):
+                raise UsageError("--video: the file name must end in .mp4")
+            _writable_folder(str(Path(args.video).resolve().parent), "--video")
+        record = run_trial(ref, args.seed, overrides, gui=args.gui, debug_dir=args.debug_dir, video=args.video)
         print(record.to_json() if args.json else _trial_text(record))
         return 0 if record.success else 1
-    if args.gui or args.debug_dir:
-        raise UsageError("--gui and --debug-dir are for one trial; they cannot be combined with --trials")
+    if args.gui or args.debug_dir or args.video:
+        raise UsageError("--gui, --debug-dir and --video are for one trial; not with --trials")
     if args.resume and not args.out:
         raise UsageError("--resume needs --out DIR (the batch to continue)")
     out = Path(args.out) if args.out else Path("results") / f"{task_class.name}-{time.strftime('%Y%m%d-%H%M%S')}"

@@ -98,3 +98,21 @@ def test_bench_planning_reports_every_family_and_dense_validity():
 def test_bench_planning_refuses_an_unknown_planner():
     result = run_cli("bench", "planning", "--planners", "Dijkstra")
     assert result.returncode == 2 and "unknown Dijkstra" in result.stderr
+
+
+def test_video_records_a_trial(tmp_path):
+    video = tmp_path / "reach.mp4"
+    result = run_cli("reach", "--seed", "1", "--video", str(video))
+    assert result.returncode == 0, result.stderr
+    import cv2
+    frames = cv2.VideoCapture(str(video)).get(cv2.CAP_PROP_FRAME_COUNT)
+    assert frames >= 15  # 15 fps over more than a second of motion
+
+
+@pytest.mark.parametrize("args, message", [
+    (["reach", "--video", "out.avi"], "must end in .mp4"),
+    (["reach", "--trials", "2", "--video", "x.mp4"], "not with --trials"),
+])
+def test_bad_video_options_are_refused(args, message):
+    result = run_cli(*args)
+    assert result.returncode == 2 and message in result.stderr

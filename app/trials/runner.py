@@ -16,6 +16,7 @@ from py_trees.common import Status
 
 from app.sim.health import PhysicsError, check_health
 from app.sim.scene import build_scene
+from app.sim.video import VideoRecorder
 from app.sim.world import World, WorldConfig
 from app.task_api.conditions import resolve
 from app.task_api.task import TaskContext
@@ -27,10 +28,10 @@ HEALTH_CHECK_PERIOD_S = 0.1
 
 
 def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool = False,
-              debug_dir: str | None = None) -> TrialRecord:
+              debug_dir: str | None = None, video: str | None = None) -> TrialRecord:
     wall_start = time.perf_counter()
     record = TrialRecord(task=ref.name or str(ref.file), seed=seed, status="error", success=False)
-    world = None
+    world = recorder = None
     try:
         task_class = ref.load()
         record.task = task_class.name
@@ -42,6 +43,9 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
         scene = build_scene(world, task.scene_config(conditions), rng=streams.sensors)
         ctx = TaskContext(world, scene, conditions, seed, streams.task, debug_dir)
         task.setup(ctx)
+        if video:
+            recorder = VideoRecorder(scene, video)
+            world.add_period_hook(recorder.sample)
         py_trees.blackboard.Blackboard.clear()  # nothing leaks between trials in one process
         root = task.build_tree(ctx)
         status = tick_until_done(root, ctx, task.time_limit_s, realtime=gui)
@@ -56,6 +60,8 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
         record.status, record.success = "error", False
         record.error = describe_exception(e)
     finally:
+        if recorder is not None:
+            recorder.close()
         if world is not None:
             record.sim_time_s = world.sim_time
             world.close()
