@@ -17,6 +17,20 @@ def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout)
 
 
+def tick(world, node, seconds: float = 8.0):
+    """Tick a behaviour at the control rate, physics in between, for up to `seconds`
+    of simulated time; returns its final status."""
+    from py_trees.common import Status
+    node.setup_with_descendants()
+    end = world.sim_time + seconds
+    while world.sim_time < end:
+        node.tick_once()
+        if node.status != Status.RUNNING:
+            return node.status
+        world.step_control_period()
+    return node.status
+
+
 @pytest.fixture
 def world():
     w = World()

@@ -50,3 +50,18 @@ def test_unknown_experiment_is_one_line_and_exit_2():
     result = run_cli("experiment", "nope")
     assert result.returncode == 2 and "unknown experiment 'nope'" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_approach_tolerance_runs_a_subset_and_reports_per_angle():
+    result = run_cli("experiment", "approach_tolerance", "--angles", "45", "--errors", "0", "--seeds", "1",
+                     "--compliance", "on", "--json", timeout=600)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    cell = report["angles"]["45"]
+    assert set(cell) >= {"max_tolerated_mm", "success_by_error"} and "paper" in report
+    assert cell["success_by_error"]["0"] == 1.0 and cell["max_tolerated_mm"] == 0.0
+
+
+def test_approach_tolerance_refuses_bad_lists():
+    result = run_cli("experiment", "approach_tolerance", "--angles", "forty")
+    assert result.returncode == 2 and "comma-separated list" in result.stderr

@@ -7,16 +7,7 @@ from app.behaviours import CloseGripper, OpenGripper, SetGripperMode
 from app.gripper.modes import AbAd, Holding
 from app.gripper.pneumatics import ValveMode
 from app.gripper.stand import mount_on_stand
-
-
-def tick_until_done(world, root, seconds=5.0):
-    root.setup_with_descendants()
-    while world.sim_time < seconds:
-        root.tick_once()
-        if root.status != Status.RUNNING:
-            return root.status
-        world.step_control_period()
-    return root.status
+from conftest import tick
 
 
 def fingertip_gap(gripper):
@@ -26,11 +17,11 @@ def fingertip_gap(gripper):
 def test_open_close_hold_sequence_succeeds_and_leaves_the_gripper_closed(world):
     gripper = mount_on_stand(world)
     opened = OpenGripper("open", gripper)
-    assert tick_until_done(world, opened) == Status.SUCCESS
+    assert tick(world, opened) == Status.SUCCESS
     open_gap = fingertip_gap(gripper)
     tree = py_trees.composites.Sequence("grasp", memory=True, children=[
         CloseGripper("close", gripper), SetGripperMode("hold", gripper, Holding())])
-    assert tick_until_done(world, tree, seconds=world.sim_time + 5) == Status.SUCCESS
+    assert tick(world, tree, seconds=5.0) == Status.SUCCESS
     assert fingertip_gap(gripper) < 0.3 * open_gap           # the fingers came together
     assert min(gripper.pressures_kpa().values()) > 110       # Power: every chamber near 120 kPa
     assert np.all(gripper.system.board.mode[gripper.chambers] == ValveMode.HOLD)
@@ -40,5 +31,5 @@ def test_settling_that_cannot_happen_fails_with_a_reason(world):
     gripper = mount_on_stand(world)
     # The supply tank (200 kPa) can reach the 120 kPa limit, but not within 10 ms.
     node = SetGripperMode("close fast", gripper, AbAd(60, 0, 80), timeout_s=0.01)
-    assert tick_until_done(world, node) == Status.FAILURE
+    assert tick(world, node) == Status.FAILURE
     assert "did not settle" in node.feedback_message

@@ -14,6 +14,7 @@ from planners.ompl_planner import PlannerSettings, edge_valid, path_valid, plan_
 from planners.planning_scene import planning_scene
 from planners.trajectory import time_parametrise, time_parametrise_path
 from app.behaviours.arm_motion import arm_limits
+from conftest import tick
 
 
 @pytest.fixture(scope="module")
@@ -122,17 +123,6 @@ def test_the_gripper_is_part_of_the_collision_model(setup):
     hits = ps.world.colliding_pairs()
     gripper_links = ps.world.robots["left"].gripper_links
     assert any(h[1] in gripper_links or h[3] in gripper_links for h in hits)
-
-
-def tick(world, node, seconds=8.0):
-    node.setup_with_descendants()
-    end = world.sim_time + seconds
-    while world.sim_time < end:
-        node.tick_once()
-        if node.status != Status.RUNNING:
-            return node.status
-        world.step_control_period()
-    return node.status
 
 
 def test_poke_into_the_table_needs_permission_and_unreachable_poses_fail_fast(world):

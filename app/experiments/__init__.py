@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 
-NAMES = ("joint_fit", "tracking", "payload", "grasp_force")
+NAMES = ("joint_fit", "tracking", "payload", "grasp_force", "approach_tolerance")
 
 
 def load(name: str):

@@ -91,31 +91,33 @@ def gripper_xml(params: GripperParams, prefix: str = "") -> str:
     for f in FINGERS:
         s = side_sign(f)
         n = f"{prefix}{f}_"
-        depth, width, pad = g.link_depth_m, g.link_width_m, g.pad_thickness_m
-        lim = lambda joint: (j.lower_rad[joint], j.upper_rad[joint])  # noqa: E731
         parts += [
             _joint(f"{n}root_lateral", "revolute", f"{prefix}palm", f"{n}knuckle", (-s * g.finger_root_x_m, 0, pz),
-                   (-1, 0, 0), lim("root_lateral")),
+                   (-1, 0, 0), (j.lower_rad["root_lateral"], j.upper_rad["root_lateral"])),
             _box_link(f"{n}knuckle", m.knuckle_kg, (0.012, 0.012, g.axis_offset_m), (0, 0, g.axis_offset_m / 2),
                       LINK_RGBA, arm),
-            _joint(f"{n}root_flexion", "revolute", f"{n}knuckle", f"{n}proximal", (0, 0, g.axis_offset_m),
-                   (0, s, 0), lim("root_flexion")),
-            _box_link(f"{n}proximal", m.proximal_kg, (depth, width, g.proximal_length_m),
-                      (0, 0, g.proximal_length_m / 2), LINK_RGBA, arm),
-            _joint(f"{n}proximal_pad_mount", "fixed", f"{n}proximal", f"{n}proximal_pad",
-                   (s * (depth + pad) / 2, 0, sum(g.proximal_pad_span) / 2 * g.proximal_length_m)),
-            _box_link(f"{n}proximal_pad", m.pad_kg, (pad, width, _span(g.proximal_pad_span) * g.proximal_length_m),
-                      (0, 0, 0), PAD_RGBA),
-            _joint(f"{n}tip", "revolute", f"{n}proximal", f"{n}distal", (0, 0, g.proximal_length_m),
-                   (0, s, 0), lim("tip")),
-            _box_link(f"{n}distal", m.distal_kg, (depth, width, g.distal_length_m),
-                      (0, 0, g.distal_length_m / 2), LINK_RGBA, arm),
-            _joint(f"{n}distal_pad_mount", "fixed", f"{n}distal", f"{n}distal_pad",
-                   (s * (depth + pad) / 2, 0, sum(g.distal_pad_span) / 2 * g.distal_length_m)),
-            _box_link(f"{n}distal_pad", m.pad_kg, (pad, width, _span(g.distal_pad_span) * g.distal_length_m),
-                      (0, 0, 0), PAD_RGBA),
         ]
+        parts += _phalanx(params, f, n, "proximal", f"{n}knuckle", "root_flexion", g.axis_offset_m,
+                          g.proximal_length_m, m.proximal_kg, g.proximal_pad_span)
+        parts += _phalanx(params, f, n, "distal", f"{n}proximal", "tip", g.proximal_length_m,
+                          g.distal_length_m, m.distal_kg, g.distal_pad_span)
     return "".join(parts)
+
+
+def _phalanx(params: GripperParams, finger: str, n: str, name: str, parent: str, joint: str, joint_z: float,
+             length: float, mass: float, pad_span: tuple[float, float]) -> list[str]:
+    """A finger segment: its revolute joint, the link, and the silicone pad on its inner face."""
+    g, j = params.geometry, params.joints
+    s = side_sign(finger)
+    depth, width, pad = g.link_depth_m, g.link_width_m, g.pad_thickness_m
+    return [
+        _joint(f"{n}{joint}", "revolute", parent, f"{n}{name}", (0, 0, joint_z), (0, s, 0),
+               (j.lower_rad[joint], j.upper_rad[joint])),
+        _box_link(f"{n}{name}", mass, (depth, width, length), (0, 0, length / 2), LINK_RGBA, j.armature_kgm2),
+        _joint(f"{n}{name}_pad_mount", "fixed", f"{n}{name}", f"{n}{name}_pad",
+               (s * (depth + pad) / 2, 0, sum(pad_span) / 2 * length)),
+        _box_link(f"{n}{name}_pad", params.mass.pad_kg, (pad, width, _span(pad_span) * length), (0, 0, 0), PAD_RGBA),
+    ]
 
 
 def standalone_urdf(params: GripperParams = GripperParams()) -> str:

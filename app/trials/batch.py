@@ -45,9 +45,13 @@ class BatchSpec:
     wall_limit_s: float = 600.0  # per trial; a hung trial is killed and recorded as an error
 
 
-def _trial_process(conn, ref: TaskRef, seed: int, overrides: dict) -> None:
-    conn.send(run_trial(ref, seed, overrides).to_dict())
-    conn.close()
+def _trial_process(conn, ref: TaskRef, seed: int, overrides: dict) -> None:  # runs in the worker
+    record = run_trial(ref, seed, overrides).to_dict()
+    try:
+        conn.send(record)
+        conn.close()
+    except (BrokenPipeError, OSError):
+        pass  # the batch was stopped: nobody is left to report to
 
 
 def _context():
@@ -105,44 +109,56 @@ def run_batch(spec: BatchSpec, progress: bool = True) -> dict:
 
 
 def _run_pool(spec: BatchSpec, todo: deque, progress: bool) -> list[TrialRecord]:
-    ctx = _context()
-    running: dict = {}  # parent end of pipe -> (process, seed, start time)
-    finished: list[TrialRecord] = []
-    bar = tqdm(total=len(todo), desc=spec.task_name, unit="trial", disable=not progress or None,
-               file=sys.stderr)
     with open(spec.out_dir / TRIALS_FILE, "a") as out:
         def keep(record: TrialRecord) -> None:
             out.write(record.to_json() + "\n")
             out.flush()
-            finished.append(record)
-            bar.update(1)
 
-        try:
-            while todo or running:
-                while todo and len(running) < spec.workers:
-                    seed = todo.popleft()
-                    parent_end, child_end = ctx.Pipe(duplex=False)
-                    proc = ctx.Process(target=_trial_process, args=(child_end, spec.ref, seed, spec.overrides),
-                                       daemon=True)
-                    proc.start()
-                    child_end.close()  # so the parent sees EOF if the child dies
-                    running[parent_end] = (proc, seed, time.monotonic())
-                for conn in mp.connection.wait(list(running), timeout=1.0):
-                    proc, seed, _ = running.pop(conn)
-                    keep(_collect(conn, proc, spec.task_name, seed))
-                now = time.monotonic()
-                for conn, (proc, seed, start) in list(running.items()):
-                    if now - start > spec.wall_limit_s:
-                        proc.kill()
-                        proc.join()
-                        del running[conn]
-                        keep(TrialRecord(spec.task_name, seed, "error", False, wall_time_s=now - start,
-                                         error=f"trial exceeded the wall-time limit of {spec.wall_limit_s:g} s "
-                                               f"and was killed"))
-        finally:
-            for proc, _, _ in running.values():
-                proc.kill()
-            bar.close()
+        return run_jobs(spec.ref, spec.task_name, [(seed, spec.overrides) for seed in todo], spec.workers,
+                        spec.wall_limit_s, keep, progress)
+
+
+def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers: int, wall_limit_s: float = 600.0,
+             on_record=None, progress: bool = False) -> list[TrialRecord]:
+    """Run trials (seed, condition overrides) on `workers` processes, one fresh process
+    per trial; `on_record(record)` sees each record as soon as it is finished."""
+    ctx = _context()
+    todo = deque(jobs)
+    running: dict = {}  # parent end of pipe -> (process, seed, start time)
+    finished: list[TrialRecord] = []
+    bar = tqdm(total=len(todo), desc=task_name, unit="trial", disable=True if not progress else None,
+               file=sys.stderr)
+
+    def keep(record: TrialRecord) -> None:
+        if on_record is not None:
+            on_record(record)
+        finished.append(record)
+        bar.update(1)
+
+    try:
+        while todo or running:
+            while todo and len(running) < workers:
+                seed, overrides = todo.popleft()
+                parent_end, child_end = ctx.Pipe(duplex=False)
+                proc = ctx.Process(target=_trial_process, args=(child_end, ref, seed, overrides), daemon=True)
+                proc.start()
+                child_end.close()  # so the parent sees EOF if the child dies
+                running[parent_end] = (proc, seed, time.monotonic())
+            for conn in mp.connection.wait(list(running), timeout=1.0):
+                proc, seed, _ = running.pop(conn)
+                keep(_collect(conn, proc, task_name, seed))
+            now = time.monotonic()
+            for conn, (proc, seed, start) in list(running.items()):
+                if now - start > wall_limit_s:
+                    proc.kill()
+                    proc.join()
+                    del running[conn]
+                    keep(TrialRecord(task_name, seed, "error", False, wall_time_s=now - start,
+                                     error=f"trial exceeded the wall-time limit of {wall_limit_s:g} s and was killed"))
+    finally:
+        for proc, _, _ in running.values():
+            proc.kill()
+        bar.close()
     return finished
 
 
