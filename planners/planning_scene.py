@@ -29,7 +29,7 @@ class PlanningScene:
             self.world.add_obstacle_copy(name, sim, body)
         self._props: dict[str, int] = {}
         for body in scene.dynamic_bodies:
-            self.add_prop(f"prop{body}", body)
+            self.add_prop(scene.prop_names.get(body, f"prop{body}"), body)
         # Reference posture: home, fingers at rest. What touches there always touches.
         for name, arm in scene.arms.items():
             self.world.set_joints(name, scene.home[name])

@@ -84,6 +84,7 @@ class Scene:
     towel: Towel | None = None
     towel_grasp: TowelGrasp | None = None  # the pinch model, part of the simulated physics
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
+    prop_names: dict[int, str] = field(default_factory=dict)   # body -> name used by planning (may_touch)
 
     def prepare_render(self) -> None:
         """Bring visual-only parts (bellows) up to date before a frame is drawn."""
