@@ -7,7 +7,6 @@ by the rigid limiter, `Gripper.lock_lateral`): the rod runs along both grippers'
 lateral swing direction, so a free lateral DOF lets the fingers follow the pull.
 Success: the rod is still held by both grippers and has not dropped.
 """
-import numpy as np
 import py_trees
 import pybullet as p
 from py_trees.common import ParallelPolicy, Status

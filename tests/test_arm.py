@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 
 from app.sim.scene import FLANGE_DOWN
 from app.spatial import Pose

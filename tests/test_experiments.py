@@ -1,7 +1,5 @@
 """The paper's gripper experiments: what they measure must hold up physically."""
 import json
-import math
-from types import SimpleNamespace
 
 import pytest
 

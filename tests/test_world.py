@@ -1,6 +1,6 @@
 import pytest
 
-from app.sim.world import World, WorldConfig
+from app.sim.world import WorldConfig
 
 
 def test_clock_advances_by_fixed_physics_steps(world):
