@@ -83,3 +83,20 @@ def test_linear_maps_are_the_torque_laws_equilibrium(world):
     # Table II-sized design: 120 kPa bends the tip about 90 degrees, the root about 60.
     assert math.degrees(maps["tip"].angle(120) - maps["tip"].b) == pytest.approx(90, abs=3)
     assert math.degrees(maps["root_flexion"].angle(120) - maps["root_flexion"].b) == pytest.approx(60, abs=3)
+
+
+def test_bellow_spheres_follow_the_joint_angle_in_proportion(world):
+    from app.sim.scene import build_scene
+    scene = build_scene(world)
+    bodies_before = p.getNumBodies(physicsClientId=world.cid)
+    assert not scene.bellows  # headless and unwatched: not drawn, no cost
+    scene.watch()
+    assert p.getNumBodies(physicsClientId=world.cid) > bodies_before
+    visuals = scene.bellows[0]
+    assert len(visuals.bodies) == 8 and all(len(spheres) == 5 for spheres in visuals.bodies.values())
+    straight = FingerAngles(0.0, 0.0, 0.0)
+    bent = FingerAngles(0.0, 0.0, np.radians(60))
+    rest, moved = (visuals.sphere_points("a", "tip", a) for a in (straight, bent))
+    shift = np.linalg.norm(moved - rest, axis=1)
+    assert shift[0] < 1e-9                      # the proximal end sphere stays with its link
+    assert np.all(np.diff(shift) > 0)           # the others move more the further along they are

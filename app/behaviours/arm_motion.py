@@ -40,6 +40,7 @@ class ArmMotion(py_trees.behaviour.Behaviour):
     """Plans in `initialise` (subclasses' `plan()`), then tracks the trajectory."""
 
     settle_timeout_s = 1.0  # after the trajectory ends, time allowed to settle on the goal
+    plans = True            # sync the planning scene before `plan()`
 
     def __init__(self, name: str, scene, sides: list[str], settings: PlannerSettings = PlannerSettings()):
         super().__init__(name)
@@ -57,7 +58,8 @@ class ArmMotion(py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self.feedback_message = ""
         self.tracking_error_rad = 0.0
-        planning_scene(self.scene).sync()
+        if self.plans:
+            planning_scene(self.scene).sync()
         planned = self.plan()
         if isinstance(planned, str):
             self.trajectory, self.feedback_message = None, planned
@@ -115,6 +117,20 @@ class ArmMotion(py_trees.behaviour.Behaviour):
         if not result.ok:
             return result.message
         return time_parametrise(result.path, arm_limits(self.arms))
+
+
+class FollowTrajectory(ArmMotion):
+    """Plays a trajectory computed beforehand (over the joints of `sides`, in order):
+    no planning when it starts. The caller answers for the trajectory being clear."""
+
+    plans = False
+
+    def __init__(self, name: str, scene, sides: list[str], trajectory):
+        super().__init__(name, scene, sides)
+        self._trajectory = trajectory
+
+    def plan(self):
+        return self._trajectory
 
 
 class MoveArmToJoints(ArmMotion):

@@ -7,7 +7,8 @@ home. Three loops over the same number of steps, each from the same saved state:
   and torque law, which are part of the simulated robot, not of the controller);
 - app: the real trial loop (`tick_until_done`: tree ticks at the control rate,
   trajectory sampling, motor commands, health checks, and `World.step`).
-IK is solved before timing: it is a one-off per move, not a cost of the loop. The
+IK and the trajectories are computed before timing (they are one-off costs of a
+move, measured by `run.py bench planning`), and played by `FollowTrajectory`. The
 `arms` scene has no grippers (the foundation's scene); `full` has both BHG-6.
 """
 from __future__ import annotations
@@ -19,13 +20,15 @@ import time
 import py_trees
 import pybullet as p
 
-from app.behaviours import MoveArmToJoints
+from app.behaviours import FollowTrajectory
+from app.behaviours.arm_motion import arm_limits
 from app.sim.scene import SceneConfig, build_scene
 from app.sim.world import World, WorldConfig
 from app.task_api.conditions import resolve
 from app.task_api.task import TaskContext
 from app.trials.runner import tick_until_done
 from app.trials.seeding import seed_everything
+from planners.trajectory import time_parametrise
 from tasks.reach import Reach, flange_target
 
 SWEEPS = 3
@@ -35,10 +38,13 @@ SCENES = {"arms": dataclasses.replace(SceneConfig(), gripper=None), "full": Scen
 def _sweep_tree(scene, goals) -> py_trees.behaviour.Behaviour:
     per_arm = []
     for side, arm in scene.arms.items():
+        limits = arm_limits([arm])
+        out = time_parametrise([scene.home[side], goals[side]], limits)
+        back = time_parametrise([goals[side], scene.home[side]], limits)
         moves = []
         for i in range(SWEEPS):
-            moves += [MoveArmToJoints(f"{side} out {i}", scene, side, goals[side]),
-                      MoveArmToJoints(f"{side} home {i}", scene, side, scene.home[side])]
+            moves += [FollowTrajectory(f"{side} out {i}", scene, [side], out),
+                      FollowTrajectory(f"{side} home {i}", scene, [side], back)]
         per_arm.append(py_trees.composites.Sequence(f"{side} sweeps", memory=True, children=moves))
     return py_trees.composites.Parallel("both", policy=py_trees.common.ParallelPolicy.SuccessOnAll(),
                                         children=per_arm)

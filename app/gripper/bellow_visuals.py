@@ -2,8 +2,11 @@
 
 Each bellow is five spheres: the end ones fixed to the two links it joins, the three
 between them turned about the spanned joint axes by 1/4, 2/4 and 3/4 of the joint
-angles. They are visual-only bodies, repositioned just before a frame is rendered
-(camera capture, GUI), so they cost the physics nothing.
+angles. They are visual-only bodies, placed just before a frame is rendered. Even without
+collision shapes, 80 bodies cost every physics step ~25 us, so they are created only
+when someone watches (the GUI, a video), never in plain headless trials; and never
+removed again (PyBullet reuses the ids of removed bodies while its renderer keeps
+their shapes).
 """
 from __future__ import annotations
 
@@ -33,8 +36,12 @@ def _rot_y(a):
 class BellowVisuals:
     def __init__(self, gripper):
         self.gripper = gripper
-        cid = gripper.world.cid
         self.bodies = {}
+        self._create()
+        self.update()
+
+    def _create(self) -> None:
+        cid = self.gripper.world.cid
         for finger in FINGERS:
             for chamber in CHAMBERS_PER_FINGER:
                 radius = (BELLOW_OF_CHAMBER[chamber].area_m2 / np.pi) ** 0.5 * 0.55
@@ -42,7 +49,6 @@ class BellowVisuals:
                                             physicsClientId=cid)
                 self.bodies[(finger, chamber)] = p.createMultiBody(
                     0, -1, shape, batchPositions=[[0, 0, -10]] * SPHERES, physicsClientId=cid)
-        self.update()
 
     def sphere_points(self, finger: str, chamber: str, angles) -> np.ndarray:
         """(5, 3) sphere centres in the gripper frame for one bellow."""

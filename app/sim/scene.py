@@ -63,7 +63,7 @@ class SceneConfig:
     arm_spec: ArmSpec = ArmSpec()
     # A BHG-6 on each flange; None builds bare arms (flange-only scenes, benchmarks).
     gripper: GripperParams | None = GripperParams()
-    show_bellows: bool = True  # the paper's five-sphere bellows, placed before each render
+    show_bellows: bool = True  # the paper's five-sphere bellows, when someone watches (GUI, video)
     towel: TowelConfig | None = None  # a towel on the table, settled before the task starts
     camera: CameraConfig = CameraConfig()
 
@@ -85,6 +85,11 @@ class Scene:
     towel_grasp: TowelGrasp | None = None  # the pinch model, part of the simulated physics
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
     prop_names: dict[int, str] = field(default_factory=dict)   # body -> name used by planning (may_touch)
+
+    def watch(self) -> None:
+        """Someone is watching (GUI, video): draw the visual-only parts from now on."""
+        if self.config.show_bellows and not self.bellows:
+            self.bellows = [BellowVisuals(g) for g in self.grippers.values()]
 
     def prepare_render(self) -> None:
         """Bring visual-only parts (bellows) up to date before a frame is drawn."""
@@ -165,9 +170,9 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
         grippers = system.grippers
     camera = RGBDCamera(cid, config.camera, camera_rng)
     scene = Scene(world, config, floor, table, torso, arms, grippers, camera, home)
-    if config.show_bellows:
-        scene.bellows = [BellowVisuals(g) for g in grippers.values()]
-        camera.before_capture.append(scene.prepare_render)
+    camera.before_capture.append(scene.prepare_render)
+    if world.config.gui:
+        scene.watch()
     if config.towel is not None:
         scene.towel = Towel(cid, config.towel, config.table.height_m)
         if grippers:

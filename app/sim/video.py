@@ -13,6 +13,7 @@ class VideoRecorder:
     def __init__(self, scene, path: str, fps: int = 15, size=(480, 360),
                  eye=(1.05, 0.75, 1.35), target=(0.40, 0.0, 0.85)):
         self.scene, self.fps, self.size = scene, fps, size
+        scene.watch()
         self.writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"mp4v"), fps, size)
         if not self.writer.isOpened():
             raise OSError(f"cannot write a video to {path}")
