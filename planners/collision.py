@@ -159,7 +159,8 @@ class CollisionWorld:
             pos, orn = p.multiplyTransforms(s[4], s[5], *a.local)
             p.resetBasePositionAndOrientation(a.body, pos, orn, physicsClientId=cid)
 
-    def colliding_pairs(self, allowed: frozenset = frozenset(), moving: set | None = None) -> list[tuple]:
+    def colliding_pairs(self, allowed: frozenset = frozenset(), moving: set | None = None,
+                        margin_m: float | None = None) -> list[tuple]:
         """(bodyA, linkA, bodyB, linkB, distance) of contacts closer than the margin
         in the current configuration, except `allowed` (body, link, body, link) pairs
         (ANY_LINK in an allowed pair matches every link of that body). With `moving`
@@ -171,8 +172,9 @@ class CollisionWorld:
             self._carry_attachments()
         p.performCollisionDetection(physicsClientId=cid)
         hits = []
+        margin = self.margin_m if margin_m is None else margin_m
         for c in p.getContactPoints(physicsClientId=cid):
-            if c[8] >= self.margin_m:
+            if c[8] >= margin:
                 continue
             if moving is not None and c[1] not in moving and c[2] not in moving:
                 continue
@@ -181,13 +183,15 @@ class CollisionWorld:
             hits.append((c[1], c[3], c[2], c[4], c[8]))
         return hits
 
-    def is_valid(self, configuration: dict[str, np.ndarray], allowed: frozenset = frozenset()) -> bool:
-        """Is this configuration of the named robots clear (others stay where they are)?"""
+    def is_valid(self, configuration: dict[str, np.ndarray], allowed: frozenset = frozenset(),
+                 margin_m: float | None = None) -> bool:
+        """Is this configuration of the named robots clear by the margin (others stay
+        where they are)? `margin_m=0` asks only for no real contact."""
         for robot, q in configuration.items():
             self.set_joints(robot, q)
         moving = {self.robots[r].body for r in configuration}
         moving |= {a.body for a in self.attachments.values() if a.robot in configuration}
-        self.last_hits = self.colliding_pairs(allowed, moving)
+        self.last_hits = self.colliding_pairs(allowed, moving, margin_m)
         return not self.last_hits
 
     def link_name(self, body: int, link: int) -> str:

@@ -1,10 +1,13 @@
 """Joint-space planning with OMPL 2.0.1 over one arm (6 joints) or both (12).
 
 A query names the robots it moves; everything else in the `CollisionWorld` stays
-where it is (the other arm is an obstacle). The path OMPL returns is simplified,
-then re-checked densely (every `dense_step_rad` of the largest joint change, with
-the clearance margin); a path that grazes is thrown away and planned again within
-the remaining time budget, never returned. Expected failures come back as a
+where it is (the other arm is an obstacle). The path OMPL returns is simplified by a
+fixed amount of work (not of time: the same seed gives the same path on a loaded
+machine), then re-checked densely, every `dense_step_rad` of the largest joint
+change, with the clearance margin. A joint step of d rad moves no point of the arm
+more than d * 1 m, so at 2 mrad no real contact can hide between samples that keep
+2 mm of clearance. A path that fails is thrown away and planned again within the
+remaining time budget, never returned. Expected failures come back as a
 `PlanResult` with a status and a one-line reason, never as exceptions.
 """
 from __future__ import annotations
@@ -43,8 +46,8 @@ class PlannerSettings:
     planner: str = "RRTConnect"
     time_budget_s: float = 2.0
     edge_step_rad: float = 0.02      # OMPL's validity checking resolution along edges
-    dense_step_rad: float = 0.004    # the final re-check
-    simplify_s: float = 0.05
+    dense_step_rad: float = 0.002    # the final re-check (see the module docstring)
+    simplify_steps: int = 100        # vertex-reduction attempts on the found path
     try_direct: bool = True          # a straight edge that checks clear needs no planner
 
 
@@ -52,14 +55,14 @@ def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
     return {r: q[6 * i:6 * (i + 1)] for i, r in enumerate(robots)}
 
 
-def edge_valid(world: CollisionWorld, robots, a, b, step_rad, allowed=frozenset()) -> bool:
+def edge_valid(world: CollisionWorld, robots, a, b, step_rad, allowed=frozenset(), margin_m=None) -> bool:
     n = max(1, int(np.ceil(np.max(np.abs(b - a)) / step_rad)))
-    return all(world.is_valid(split(robots, a + (b - a) * (k / n)), allowed) for k in range(1, n + 1))
+    return all(world.is_valid(split(robots, a + (b - a) * (k / n)), allowed, margin_m) for k in range(1, n + 1))
 
 
-def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset()) -> bool:
-    return world.is_valid(split(robots, path[0]), allowed) and all(
-        edge_valid(world, robots, a, b, step_rad, allowed) for a, b in zip(path[:-1], path[1:]))
+def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset(), margin_m=None) -> bool:
+    return world.is_valid(split(robots, path[0]), allowed, margin_m) and all(
+        edge_valid(world, robots, a, b, step_rad, allowed, margin_m) for a, b in zip(path[:-1], path[1:]))
 
 
 def describe_collision(world: CollisionWorld) -> str:
@@ -127,8 +130,10 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
         setup.solve(remaining)
         if not setup.haveExactSolutionPath():
             continue
-        setup.simplifySolution(settings.simplify_s)
         solution = setup.getSolutionPath()
+        simplifier = og.PathSimplifier(info)
+        simplifier.reduceVertices(solution, settings.simplify_steps, settings.simplify_steps // 5)
+        simplifier.collapseCloseVertices(solution)
         path = np.array([[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())])
         if path_valid(world, robots, path, settings.dense_step_rad, allowed):
             return PlanResult("success", path, plan_time_s=time.perf_counter() - t0, attempts=attempts)

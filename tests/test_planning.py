@@ -58,7 +58,7 @@ def test_planned_path_goes_around_the_wall_under_a_dense_recheck(setup):
     assert not edge_valid(ps.world, ["left"], scene.home["left"], goal, 0.004)  # the direct way is blocked
     result = plan(scene, ps, goal, time_budget_s=3.0)
     assert result.ok and len(result.path) > 2
-    assert path_valid(ps.world, ["left"], result.path, step_rad=0.001)
+    assert path_valid(ps.world, ["left"], result.path, step_rad=0.001, margin_m=0.0)  # no contact anywhere
 
 
 def test_the_other_arm_is_an_obstacle(setup):
@@ -74,7 +74,7 @@ def test_the_other_arm_is_an_obstacle(setup):
 def test_other_planners_solve_the_crossing_query(setup, planner):
     scene, ps = setup
     result = plan(scene, ps, crossing_goal(scene), planner=planner, try_direct=False, time_budget_s=3.0)
-    assert result.ok and path_valid(ps.world, ["left"], result.path, step_rad=0.002)
+    assert result.ok and path_valid(ps.world, ["left"], result.path, step_rad=0.001, margin_m=0.0)
 
 
 def test_a_query_the_planner_cannot_solve_fails_within_its_budget(setup):

@@ -7,8 +7,8 @@ Query families, all in the dual-arm table scene with both grippers:
 Start and goal are random collision-free IK solutions; the direct-edge shortcut is
 off, so every query is the planner's. Per planner and family: success rate within
 the budget, median and 95th-percentile plan time, median joint-space path length,
-and the fraction of returned paths that pass a dense re-check (1 mrad steps, same
-margin; it must be 1.0). Also: collision checks per second along edges, ruckig time
+and the fraction of returned paths that pass a dense re-check (1 mrad steps, no
+contact anywhere; it must be 1.0). Also: collision checks per second along edges, ruckig time
 per segment, and the joint tracking error when planned paths are executed.
 """
 from __future__ import annotations
@@ -116,7 +116,7 @@ def run_planning_bench(queries: int = 54, planners=tuple(PLANNERS), budget_s: fl
                                     PlannerSettings(planner=name, time_budget_s=budget_s, try_direct=False))
                 results.append(r)
                 if r.ok:
-                    dense_ok.append(path_valid(ps.world, robots, r.path, step_rad=0.001))
+                    dense_ok.append(path_valid(ps.world, robots, r.path, step_rad=0.001, margin_m=0.0))
                     lengths.append(float(np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1))))
             out["planners"][name][family] = _stats(results, dense_ok, lengths)
     _, scene, ps = scenes["open"]
