@@ -47,7 +47,7 @@ class PlannerSettings:
     time_budget_s: float = 2.0
     edge_step_rad: float = 0.02      # OMPL's validity checking resolution along edges
     dense_step_rad: float = 0.002    # the final re-check (see the module docstring)
-    simplify_steps: int = 100        # vertex-reduction attempts on the found path
+    simplify_steps: int = 100        # shortcut attempts per simplification pass
     try_direct: bool = True          # a straight edge that checks clear needs no planner
 
 
@@ -132,7 +132,12 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
             continue
         solution = setup.getSolutionPath()
         simplifier = og.PathSimplifier(info)
-        simplifier.reduceVertices(solution, settings.simplify_steps, settings.simplify_steps // 5)
+        steps = settings.simplify_steps
+        # Measured on `bench planning`: this order gives shorter paths than OMPL's
+        # time-bounded simplifySolution, and faster than simplifyMax.
+        simplifier.reduceVertices(solution, steps, steps // 5)
+        simplifier.partialShortcutPath(solution, steps, steps // 5)
+        simplifier.reduceVertices(solution, steps // 2, steps // 10)
         simplifier.collapseCloseVertices(solution)
         path = np.array([[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())])
         if path_valid(world, robots, path, settings.dense_step_rad, allowed):
