@@ -84,6 +84,10 @@ def _tasks(argv: list[str]) -> int:
                 raise UsageError(f"--{flag} needs --trials")
         if args.resume:
             raise UsageError("--resume needs --trials")
+        if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                                   or os.environ.get("WAYLAND_DISPLAY")):
+            # PyBullet's GUI would print a page of start-up output and exit the process.
+            raise UsageError("--gui needs a display (DISPLAY is not set): run headless, or under xvfb-run")
         if args.debug_dir:
             _writable_folder(args.debug_dir, "--debug-dir")
         if args.video:

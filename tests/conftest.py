@@ -1,3 +1,4 @@
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -13,8 +14,9 @@ DATA = Path(__file__).resolve().parent / "data"
 
 def run_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     """`python run.py ARGS` as a user would type it, from the project root."""
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}  # headless, as in CI
     return subprocess.run([sys.executable, "run.py", *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+                          text=True, timeout=timeout, env=env)
 
 
 def tick(world, node, seconds: float = 8.0):

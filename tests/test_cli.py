@@ -47,6 +47,7 @@ def test_batch_prints_a_summary_and_writes_records(tmp_path):
     (["--task-file", str(DATA / "incomplete_task.py")], r"is missing: judge"),
     (["reach", "--trials", "1", "--out", "/proc/no/such"], r"cannot write to --out"),
     (["reach", "--workers", "2"], r"--workers needs --trials"),
+    (["reach", "--gui"], r"--gui needs a display"),
     ([], r"give a task name or --task-file"),
 ])
 def test_bad_input_gives_one_line_and_exit_code_2(args, message):
