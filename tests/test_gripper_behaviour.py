@@ -37,6 +37,21 @@ def test_each_lateral_bellow_swings_the_finger_to_its_documented_side(world, gri
     assert start[1] - towards_neg[1] > 0.02 and gripper.joint_angles()[f"{finger}_root_lateral"] < -math.radians(5)
 
 
+@pytest.mark.parametrize("side", (-1, 1))
+def test_ab_ad_reaches_the_full_lateral_range_without_moving_the_flexion(world, gripper, side):
+    # +/-35 deg needs a 140 kPa pair difference: more than +/- half of it fits above
+    # the vacuum floor, so the pair is offset and the middle bellow compensates.
+    gripper.command(AbAd(0, 0, 0))
+    world.run_for(1.0)
+    centred = gripper.joint_angles()
+    gripper.command(AbAd(0, side * 35, 0))
+    world.run_for(1.0)
+    swung = gripper.joint_angles()
+    for f in FINGERS:
+        assert math.degrees(side * swung[f"{f}_root_lateral"]) > 34.0
+        assert abs(math.degrees(swung[f"{f}_root_flexion"] - centred[f"{f}_root_flexion"])) < 1.0
+
+
 def _blocked_force(world, gripper, command) -> float:
     """Total contact normal force of the fingers on a fixed block between them, N."""
     palm = gripper.palm_pose()

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.gripper.kinematics import LinearMap
-from app.gripper.params import CHAMBERS_PER_FINGER, FINGERS, PneumaticParams
+from app.gripper.params import CHAMBERS_PER_FINGER, FINGERS, LARGE_BELLOW, SMALL_BELLOW, PneumaticParams
 from app.gripper.pneumatics import ValveMode
 
 TIP, MIDDLE, POS, NEG = (CHAMBERS_PER_FINGER.index(c) for c in ("tip", "root_middle", "root_pos", "root_neg"))
@@ -26,7 +26,9 @@ class Power:
 @dataclass(frozen=True)
 class AbAd:
     """Mode 2: decoupled angles. Middle bellow -> root flexion, the lateral pair's
-    difference (applied as +/- half) -> lateral swing, tip bellow -> tip."""
+    difference -> lateral swing, tip bellow -> tip. The pair is split +/- half about
+    zero; a swing too wide for that (one side below the vacuum floor) raises both by
+    a common offset, and the middle bellow drops by the flexion torque that adds."""
     root_flexion_deg: float
     lateral_deg: float = 0.0
     tip_deg: float = 0.0
@@ -60,6 +62,12 @@ class Vent:
 GripperCommand = Power | AbAd | Pressures | Holding | Open | Vent
 
 
+def _lateral_common_mode(difference_kpa: float, pneumatics: PneumaticParams) -> float:
+    """Smallest offset keeping both lateral chambers within the board's range."""
+    half = abs(difference_kpa) / 2
+    return min(max(0.0, pneumatics.min_kpa + half), pneumatics.max_kpa - half)
+
+
 def chamber_plan(command, maps: dict[str, LinearMap], pneumatics: PneumaticParams):
     """[(finger, references (4,), ValveMode)] for the fingers the command touches."""
     fingers = FINGERS if getattr(command, "finger", None) is None else (command.finger,)
@@ -76,7 +84,10 @@ def chamber_plan(command, maps: dict[str, LinearMap], pneumatics: PneumaticParam
         refs[TIP] = maps["tip"].pressure(math.radians(command.tip_deg))
         refs[MIDDLE] = maps["root_flexion"].pressure(math.radians(command.root_flexion_deg))
         difference = maps["root_lateral"].pressure(math.radians(command.lateral_deg))
-        refs[POS], refs[NEG] = difference / 2, -difference / 2
+        common = _lateral_common_mode(difference, pneumatics)
+        refs[POS], refs[NEG] = common + difference / 2, common - difference / 2
+        # All three root bellows close the finger with the same moment arm.
+        refs[MIDDLE] -= 2 * common * SMALL_BELLOW.area_m2 / LARGE_BELLOW.area_m2
         return [(f, refs, ValveMode.REGULATE) for f in fingers]
     if isinstance(command, Pressures):
         return [(f, np.asarray(command.kpa, dtype=float), ValveMode.REGULATE) for f in fingers]
