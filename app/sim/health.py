@@ -36,7 +36,7 @@ def check_health(scene) -> None:
             raise PhysicsError("towel node positions are not finite")
         if np.max(np.linalg.norm(nodes, axis=1)) > MAX_DISTANCE_M:
             raise PhysicsError("towel nodes flew off: the soft body exploded")
-    for body in scene.dynamic_bodies:
+    for body in scene.dynamic_bodies + scene.loose_bodies:
         pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         lin, _ = p.getBaseVelocity(body, physicsClientId=cid)
         if not all(math.isfinite(c) for c in pos + lin):

@@ -85,6 +85,8 @@ class Scene:
     towel_grasp: TowelGrasp | None = None  # the pinch model, part of the simulated physics
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
     prop_names: dict[int, str] = field(default_factory=dict)   # body -> name used by planning (may_touch)
+    # Small free bodies the planner ignores, as it does the towel (a cup's liquid), still watched.
+    loose_bodies: list[int] = field(default_factory=list)
 
     def watch(self) -> None:
         """Someone is watching (GUI, video): draw the visual-only parts from now on."""

@@ -1,0 +1,224 @@
+"""pour: the right gripper picks a cup of "liquid" (small spheres) off the table,
+carries it over a target container and empties it by the lateral swing of its
+fingers alone; the arm holds still during the pour (paper §IV-B, Fig. 10).
+
+Geometry. The lateral DOF turns both fingers about one line through their roots,
+parallel to the closing direction, so a cup pinched between the fingers turns
+with them about a horizontal line: the swing tilts the cup. The swing spans
++/-35 deg; an upright cup tilted 35 deg keeps most of its contents, so before the
+grasp the arm rolls the palm by the lower end of the range and the fingers swing
+against it to hang straight down. The pour then sweeps the whole range, 70 deg of
+tilt, with every arm joint held. Even 70 deg empties only a wide, flared cup: a
+tall cylinder keeps ~40% below its lip at 70 deg (fluid estimate), so the cup is
+a 9 cm-wide, 4.9 cm-deep flared one. The cup is held on its flared wall by the
+distal pads, set parallel to the wall.
+
+`lateral_compliance` off pins the lateral DOF at 0 (the rigid limiter): there is
+nothing to roll against and nothing to swing, as for a rigid gripper that must
+tilt the cup with its wrist; the pour then tips nothing.
+
+Success, from simulator state: at least 80% of the spheres inside the target and
+below its rim after the pour, the cup still in the gripper, and no arm joint moved
+more than 0.5 deg from the start of the pour to the end of the judging wait.
+"""
+import math
+
+import numpy as np
+import py_trees
+import pybullet as p
+from py_trees.common import Status
+
+from app.behaviours import MoveArmToPose, MoveLinear, SetGripperMode, WaitSim
+from app.gripper.modes import AbAd
+from app.sim.scene import FLANGE_DOWN
+from app.sim.vessels import (CupSpec, LiquidSpec, body_positions, cup_tilt_deg, fill_cup, inside_container,
+                             make_container, make_cup)
+from app.spatial import Pose, quat_to_matrix, rpy_to_quat
+from app.task_api import Condition, Task, Verdict
+from planners.planning_scene import planning_scene
+
+SIDE = "right"
+CUP_XY = (0.42, -0.12)
+TARGET_XY = (0.42, -0.40)
+CUP = CupSpec(inner_bottom_radius_m=0.024, inner_rim_radius_m=0.040, inner_depth_m=0.045)
+LATERAL_RANGE_DEG = 35.0      # the joint's stops
+PRESS_DEG = 5.0               # commands reach this far past a stop, so the load cannot lift the finger off it
+POUR_HEIGHT_M = 0.30          # lateral axis above the target's bottom during the pour
+# The distal pads lie on the cup's flared wall: the distal link leans inwards by the
+# flare; the root opens to ROOT_GRASP_DEG, which sets how far below the finger roots
+# the rim sits (see `rim_below_axis`). The grasp command asks for more closing than
+# that, and the shortfall is the squeeze.
+ROOT_GRASP_DEG = -18.0
+SQUEEZE_ROOT_DEG, SQUEEZE_TIP_DEG = 60.0, 50.0
+# Open around the rim: the root as far open as it goes with the lateral pair at the
+# end of its range (both small bellows then push it closed: about -23 deg), the tip
+# only half bent, so the fingertips pass ~8 mm outside the rim.
+ROOT_OPEN_DEG, TIP_OPEN_DEG = -30.0, 15.0
+LIFT_M = 0.10
+SETTLE_S, DRAIN_S = 0.6, 2.5
+MAX_ARM_MOTION_DEG = 0.5
+MIN_FRACTION = 0.8
+
+
+def rim_below_axis(geometry, cup: CupSpec, root_rad: float) -> float:
+    """Depth of the cup's rim below the fingers' root line when the distal pads lie
+    flat on the outer wall with the root flexed `root_rad` (the distal link then
+    leans inwards by the flare). Fingers hanging straight down, in their closing plane."""
+    g, flare = geometry, cup.flare_rad
+    r_pip = g.finger_root_x_m - g.proximal_length_m * math.sin(root_rad)
+    z_pip = g.axis_offset_m + g.proximal_length_m * math.cos(root_rad)
+    face = g.link_depth_m / 2 + g.pad_thickness_m   # distal axis to pad surface
+    # Pad surface and outer wall are parallel lines; make them the same line.
+    rim = cup.outer_radius_at(cup.height_m)
+    return ((r_pip - rim) * math.cos(flare) - face + z_pip * math.sin(flare)) / math.sin(flare)
+
+
+class PourWatch:
+    """From `start()` on, each control period: the largest arm joint excursion from
+    where the joints were at the start, and the largest cup tilt."""
+
+    def __init__(self, scene, side, cup):
+        self.scene, self.arm, self.cup = scene, scene.arms[side], cup
+        self.q0 = None
+        self.max_motion_rad = 0.0
+        self.max_tilt_deg = 0.0
+        scene.world.add_period_hook(self.sample)
+
+    def start(self):
+        self.q0 = self.arm.joint_positions()
+
+    def sample(self):
+        if self.q0 is None:
+            return
+        self.max_motion_rad = max(self.max_motion_rad, float(np.max(np.abs(self.arm.joint_positions() - self.q0))))
+        self.max_tilt_deg = max(self.max_tilt_deg, cup_tilt_deg(self.scene.world.cid, self.cup))
+
+
+class StartWatch(py_trees.behaviour.Behaviour):
+    def __init__(self, name, watch):
+        super().__init__(name)
+        self.watch = watch
+
+    def update(self):
+        self.watch.start()
+        return Status.SUCCESS
+
+
+class AttachCup(py_trees.behaviour.Behaviour):
+    """The grasped cup moves with the arm in the planning scene from now on."""
+
+    def __init__(self, name, scene):
+        super().__init__(name)
+        self.scene = scene
+
+    def update(self):
+        ps = planning_scene(self.scene)
+        ps.sync()
+        ps.attach_held("cup", SIDE)
+        return Status.SUCCESS
+
+
+class SwingLateral(py_trees.behaviour.Behaviour):
+    """Ramps the lateral angle of an Ab/Ad command from `start` to `end` (deg) over
+    `duration_s`, root and tip held; succeeds at the end of the ramp."""
+
+    def __init__(self, name, gripper, grasp: AbAd, start, end, duration_s):
+        super().__init__(name)
+        self.gripper, self.grasp = gripper, grasp
+        self.start, self.end, self.duration_s = start, end, duration_s
+
+    def initialise(self):
+        self._t0 = self.gripper.world.sim_time
+
+    def update(self):
+        s = min(1.0, (self.gripper.world.sim_time - self._t0) / self.duration_s)
+        lateral = self.start + s * (self.end - self.start)
+        self.gripper.command(AbAd(self.grasp.root_flexion_deg, lateral, self.grasp.tip_deg))
+        return Status.SUCCESS if s >= 1.0 else Status.RUNNING
+
+
+class Pour(Task):
+    name = "pour"
+    description = "Pick a cup of spheres and empty it into a target by finger swing alone, arm still."
+    conditions = (
+        Condition("lateral_compliance", True, doc="off: the lateral DOF is pinned by a limiter"),
+        Condition("particles", 36, 1, 60, doc="spheres of 'liquid' in the cup (6 mm radius)"),
+        Condition("pour_time_s", 3.0, 0.5, 10.0, "s", doc="duration of the lateral sweep"),
+        Condition("cup_x_offset_m", 0.0, -0.005, 0.005, "m", randomise=True, doc="cup placement error, world x"),
+        Condition("cup_y_offset_m", 0.0, -0.005, 0.005, "m", randomise=True, doc="cup placement error, world y"),
+    )
+    time_limit_s = 30.0
+
+    def setup(self, ctx):
+        scene, cid = ctx.scene, ctx.world.cid
+        c = ctx.conditions
+        top = scene.table_top_z
+        self.cup = make_cup(cid, (CUP_XY[0] + c["cup_x_offset_m"], CUP_XY[1] + c["cup_y_offset_m"], top), CUP)
+        self.target = make_container(cid, (TARGET_XY[0], TARGET_XY[1], top))
+        self.liquid = fill_cup(cid, self.cup, LiquidSpec(count=int(c["particles"])))
+        scene.dynamic_bodies.append(self.cup.body)
+        scene.prop_names[self.cup.body] = "cup"
+        scene.loose_bodies.extend(self.liquid)
+        gripper = scene.grippers[SIDE]
+        free = bool(c["lateral_compliance"])
+        gripper.lock_lateral(not free)
+        # The swing available: the whole range, or none when the limiter pins it.
+        self.swing = (-LATERAL_RANGE_DEG, LATERAL_RANGE_DEG) if free else (0.0, 0.0)
+        self.watch = PourWatch(scene, SIDE, self.cup)
+
+    def _palm_pose(self, lateral_axis_point) -> Pose:
+        """Palm (= flange) pose putting the finger-root line at a world point, rolled
+        so that the fingers at the swing's start hang straight down."""
+        roll = math.radians(self.swing[0])
+        orientation = p.multiplyTransforms((0, 0, 0), FLANGE_DOWN, (0, 0, 0), rpy_to_quat(roll, 0, 0))[1]
+        root = np.array([0, 0, self.scene.grippers[SIDE].params.geometry.palm_size_m[2]])
+        position = np.asarray(lateral_axis_point) - quat_to_matrix(orientation) @ root
+        return Pose(tuple(position), orientation)
+
+    def build_tree(self, ctx):
+        scene = self.scene = ctx.scene
+        gripper = scene.grippers[SIDE]
+        geometry = gripper.params.geometry
+        top = scene.table_top_z
+        flare = math.degrees(CUP.flare_rad)
+        start, end = self.swing
+        if end > start:
+            start, end = start - PRESS_DEG, end + PRESS_DEG
+        grasp = AbAd(ROOT_GRASP_DEG + SQUEEZE_ROOT_DEG, start, flare - ROOT_GRASP_DEG + SQUEEZE_TIP_DEG)
+        pre_grasp = AbAd(ROOT_OPEN_DEG, self.swing[0], TIP_OPEN_DEG)  # no press: it would close the root
+        axis_at_grasp = (CUP_XY[0], CUP_XY[1], top + CUP.height_m + rim_below_axis(geometry, CUP, math.radians(ROOT_GRASP_DEG)))
+        above = np.add(axis_at_grasp, (0, 0, 0.08))
+        # Over the target: the lip, where the liquid leaves, sits roughly 5 cm beyond
+        # the root line in the swing direction (world -y) over most of the pour.
+        over_target = (TARGET_XY[0], TARGET_XY[1] + 0.05, top + POUR_HEIGHT_M)
+        return py_trees.composites.Sequence("pour", memory=True, children=[
+            WaitSim("liquid settles", scene.world, SETTLE_S),
+            SetGripperMode("open around the rim", gripper, pre_grasp),
+            MoveArmToPose("above the cup", scene, SIDE, self._palm_pose(above)),
+            MoveLinear("down around the cup", scene, SIDE, (0, 0, -0.08), may_touch=("cup",), speed_scale=0.1),
+            SetGripperMode("grasp the cup", gripper, grasp),
+            WaitSim("squeeze", scene.world, 0.5),
+            AttachCup("hold the cup", scene),
+            MoveLinear("lift", scene, SIDE, (0, 0, LIFT_M), speed_scale=0.05),
+            MoveArmToPose("over the target", scene, SIDE, self._palm_pose(over_target)),
+            WaitSim("liquid calms", scene.world, 0.5),
+            StartWatch("arm still from here", self.watch),
+            SwingLateral("swing the fingers", gripper, grasp, start, end, ctx.conditions["pour_time_s"]),
+            WaitSim("liquid lands", scene.world, DRAIN_S),
+        ])
+
+    def judge(self, ctx):
+        cid = ctx.world.cid
+        positions = body_positions(cid, self.liquid)
+        inside = inside_container(self.target, positions)
+        fraction = float(inside.mean())
+        cup_z = p.getBasePositionAndOrientation(self.cup.body, physicsClientId=cid)[0][2]
+        gripper = ctx.scene.grippers[SIDE]
+        held = bool(p.getContactPoints(gripper.body, self.cup.body, physicsClientId=cid)) and \
+            cup_z > ctx.scene.table_top_z + 0.05
+        motion = math.degrees(self.watch.max_motion_rad) if self.watch.q0 is not None else float("nan")
+        metrics = {"fraction_poured": fraction, "max_arm_joint_motion_deg": motion,
+                   "tilt_reached_deg": self.watch.max_tilt_deg, "cup_held": float(held),
+                   "spilled_fraction": float(np.mean(~inside & (positions[:, 2] < ctx.scene.table_top_z + 0.02)))}
+        success = fraction >= MIN_FRACTION and held and motion < MAX_ARM_MOTION_DEG
+        return Verdict(success, metrics)
