@@ -29,7 +29,9 @@ import pybullet as p
 from py_trees.common import Status
 
 from app.behaviours import MoveArmToPose, MoveLinear, SetGripperMode, WaitSim
+from app.behaviours.in_hand import Do, StillnessWatch, SwingLateral
 from app.gripper.modes import AbAd
+from app.gripper.params import FINGERS
 from app.sim.scene import FLANGE_DOWN
 from app.sim.vessels import (CupSpec, LiquidSpec, body_positions, cup_tilt_deg, fill_cup, inside_container,
                              make_container, make_cup)
@@ -73,37 +75,6 @@ def rim_below_axis(geometry, cup: CupSpec, root_rad: float) -> float:
     return ((r_pip - rim) * math.cos(flare) - face + z_pip * math.sin(flare)) / math.sin(flare)
 
 
-class PourWatch:
-    """From `start()` on, each control period: the largest arm joint excursion from
-    where the joints were at the start, and the largest cup tilt."""
-
-    def __init__(self, scene, side, cup):
-        self.scene, self.arm, self.cup = scene, scene.arms[side], cup
-        self.q0 = None
-        self.max_motion_rad = 0.0
-        self.max_tilt_deg = 0.0
-        scene.world.add_period_hook(self.sample)
-
-    def start(self):
-        self.q0 = self.arm.joint_positions()
-
-    def sample(self):
-        if self.q0 is None:
-            return
-        self.max_motion_rad = max(self.max_motion_rad, float(np.max(np.abs(self.arm.joint_positions() - self.q0))))
-        self.max_tilt_deg = max(self.max_tilt_deg, cup_tilt_deg(self.scene.world.cid, self.cup))
-
-
-class StartWatch(py_trees.behaviour.Behaviour):
-    def __init__(self, name, watch):
-        super().__init__(name)
-        self.watch = watch
-
-    def update(self):
-        self.watch.start()
-        return Status.SUCCESS
-
-
 class AttachCup(py_trees.behaviour.Behaviour):
     """The grasped cup moves with the arm in the planning scene from now on."""
 
@@ -116,25 +87,6 @@ class AttachCup(py_trees.behaviour.Behaviour):
         ps.sync()
         ps.attach_held("cup", SIDE)
         return Status.SUCCESS
-
-
-class SwingLateral(py_trees.behaviour.Behaviour):
-    """Ramps the lateral angle of an Ab/Ad command from `start` to `end` (deg) over
-    `duration_s`, root and tip held; succeeds at the end of the ramp."""
-
-    def __init__(self, name, gripper, grasp: AbAd, start, end, duration_s):
-        super().__init__(name)
-        self.gripper, self.grasp = gripper, grasp
-        self.start, self.end, self.duration_s = start, end, duration_s
-
-    def initialise(self):
-        self._t0 = self.gripper.world.sim_time
-
-    def update(self):
-        s = min(1.0, (self.gripper.world.sim_time - self._t0) / self.duration_s)
-        lateral = self.start + s * (self.end - self.start)
-        self.gripper.command(AbAd(self.grasp.root_flexion_deg, lateral, self.grasp.tip_deg))
-        return Status.SUCCESS if s >= 1.0 else Status.RUNNING
 
 
 class Pour(Task):
@@ -164,7 +116,7 @@ class Pour(Task):
         gripper.lock_lateral(not free)
         # The swing available: the whole range, or none when the limiter pins it.
         self.swing = (-LATERAL_RANGE_DEG, LATERAL_RANGE_DEG) if free else (0.0, 0.0)
-        self.watch = PourWatch(scene, SIDE, self.cup)
+        self.watch = StillnessWatch(ctx.world, scene.arms[SIDE], lambda: cup_tilt_deg(cid, self.cup))
 
     def _palm_pose(self, lateral_axis_point) -> Pose:
         """Palm (= flange) pose putting the finger-root line at a world point, rolled
@@ -202,8 +154,9 @@ class Pour(Task):
             MoveLinear("lift", scene, SIDE, (0, 0, LIFT_M), speed_scale=0.05),
             MoveArmToPose("over the target", scene, SIDE, self._palm_pose(over_target)),
             WaitSim("liquid calms", scene.world, 0.5),
-            StartWatch("arm still from here", self.watch),
-            SwingLateral("swing the fingers", gripper, grasp, start, end, ctx.conditions["pour_time_s"]),
+            Do("arm still from here", self.watch.start),
+            SwingLateral("swing the fingers", gripper, grasp, {f: (start, end) for f in FINGERS},
+                         ctx.conditions["pour_time_s"]),
             WaitSim("liquid lands", scene.world, DRAIN_S),
         ])
 
@@ -216,9 +169,9 @@ class Pour(Task):
         gripper = ctx.scene.grippers[SIDE]
         held = bool(p.getContactPoints(gripper.body, self.cup.body, physicsClientId=cid)) and \
             cup_z > ctx.scene.table_top_z + 0.05
-        motion = math.degrees(self.watch.max_motion_rad) if self.watch.q0 is not None else float("nan")
+        motion = self.watch.max_motion_deg
         metrics = {"fraction_poured": fraction, "max_arm_joint_motion_deg": motion,
-                   "tilt_reached_deg": self.watch.max_tilt_deg, "cup_held": float(held),
+                   "tilt_reached_deg": max(self.watch.max_sample, 0.0), "cup_held": float(held),
                    "spilled_fraction": float(np.mean(~inside & (positions[:, 2] < ctx.scene.table_top_z + 0.02)))}
         success = fraction >= MIN_FRACTION and held and motion < MAX_ARM_MOTION_DEG
         return Verdict(success, metrics)

@@ -45,3 +45,47 @@ def rod_axial_force(cid: int, rod: SensorRod) -> float:
     """Tension (+) or compression (-) between the halves, N, along the rod axis."""
     fx, fy, fz, mx, my, mz = p.getJointState(rod.body, rod.sensor_joint, physicsClientId=cid)[2]
     return float(fy)
+
+
+def make_ball(cid: int, centre, radius_m: float = 0.05, mass_kg: float = 0.06, friction: float = 0.9) -> int:
+    """A 10 cm ball (paper Fig. 9(d)-(e)), light like a foam or plastic ball, with a
+    dark band round one meridian so its rotation shows in pictures."""
+    shape = p.createCollisionShape(p.GEOM_SPHERE, radius=radius_m, physicsClientId=cid)
+    band = [radius_m * 0.12, radius_m * 1.005, radius_m * 1.005]
+    visual = p.createVisualShapeArray([p.GEOM_SPHERE, p.GEOM_BOX], radii=[radius_m, 0], halfExtents=[[0, 0, 0], band],
+                                      rgbaColors=[[0.95, 0.55, 0.15, 1], [0.2, 0.2, 0.25, 1]],
+                                      fileNames=["", ""], meshScales=[[1, 1, 1]] * 2, physicsClientId=cid)
+    body = p.createMultiBody(mass_kg, shape, visual, centre, physicsClientId=cid)
+    # Rolling friction off, anchors on: the ball rolls between the pads instead of creeping.
+    p.changeDynamics(body, -1, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
+                     frictionAnchor=1, physicsClientId=cid)
+    return body
+
+
+def make_pen(cid: int, centre, orientation=(0, 0, 0, 1), radius_m: float = 0.005, length_m: float = 0.14,
+             mass_kg: float = 0.012, friction: float = 0.7, spinning_friction_m: float = 0.0025) -> int:
+    """A round pen (paper Fig. 9(f)) along its local z axis, with a marker tab so its
+    roll shows in pictures."""
+    shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius_m, height=length_m, physicsClientId=cid)
+    # The marker is a flat tab through the pen's middle, sticking out on both sides
+    # (an off-centre one, given by visualFramePositions, did not show when rendered).
+    tab = [radius_m * 1.7, radius_m * 0.3, length_m * 0.12]
+    visual = p.createVisualShapeArray([p.GEOM_CYLINDER, p.GEOM_BOX], radii=[radius_m, 0], lengths=[length_m, 0],
+                                      halfExtents=[[0, 0, 0], tab],
+                                      rgbaColors=[[0.15, 0.25, 0.7, 1], [0.9, 0.85, 0.2, 1]],
+                                      fileNames=["", ""], meshScales=[[1, 1, 1]] * 2, physicsClientId=cid)
+    body = p.createMultiBody(mass_kg, shape, visual, centre, orientation, physicsClientId=cid)
+    # A point contact lets a pinched pen pivot freely about the pinch line; the
+    # silicone pads really press a patch a few mm wide onto it, which resists that
+    # twist. Bullet combines it as spinning x the pad's friction: ~1.2 x 2.5 mm.
+    p.changeDynamics(body, -1, lateralFriction=friction, rollingFriction=0.0, spinningFriction=spinning_friction_m,
+                     frictionAnchor=1, physicsClientId=cid)
+    return body
+
+
+def hold_in_place(cid: int, body: int) -> int:
+    """A fixed constraint keeping a prop where it is (someone handing it over) until
+    it is removed: `p.removeConstraint`."""
+    position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+    return p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                              childFrameOrientation=orientation, physicsClientId=cid)

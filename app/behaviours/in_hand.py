@@ -1,0 +1,85 @@
+"""Behaviours for manipulating with the fingers while the arm holds still: lateral
+swings, letting go of a handed prop, and a watch on the arm's stillness."""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import py_trees
+import pybullet as p
+from py_trees.common import Status
+
+from app.gripper.modes import AbAd
+
+
+class SwingLateral(py_trees.behaviour.Behaviour):
+    """Ramps each finger's lateral angle (deg) from `start` to `end` over
+    `duration_s`, root flexion and tip held as in `grasp`; succeeds at the end.
+    `lateral`: finger -> (start, end), e.g. {"a": (0, 20), "b": (0, -20)} swings
+    the fingers in opposite directions."""
+
+    def __init__(self, name: str, gripper, grasp: AbAd, lateral: dict[str, tuple[float, float]], duration_s: float):
+        super().__init__(name)
+        self.gripper, self.grasp, self.lateral, self.duration_s = gripper, grasp, lateral, duration_s
+        self._t0 = 0.0
+
+    def initialise(self) -> None:
+        self._t0 = self.gripper.world.sim_time
+
+    def update(self) -> Status:
+        s = min(1.0, (self.gripper.world.sim_time - self._t0) / self.duration_s)
+        for finger, (start, end) in self.lateral.items():
+            self.gripper.command(AbAd(self.grasp.root_flexion_deg, start + s * (end - start), self.grasp.tip_deg,
+                                      finger=finger))
+        return Status.SUCCESS if s >= 1.0 else Status.RUNNING
+
+
+class LetGo(py_trees.behaviour.Behaviour):
+    """Removes the constraint that held a handed prop in place (`props.hold_in_place`)."""
+
+    def __init__(self, name: str, cid: int, constraint: int):
+        super().__init__(name)
+        self.cid, self.constraint = cid, constraint
+
+    def update(self) -> Status:
+        p.removeConstraint(self.constraint, physicsClientId=self.cid)
+        return Status.SUCCESS
+
+
+class StillnessWatch:
+    """From `start()` on, once per control period: the largest excursion of any of
+    the arm's joints from where they were at the start (rad), and the largest value
+    of an optional `sampler()` (say, a cup's tilt)."""
+
+    def __init__(self, world, arm, sampler: Callable[[], float] | None = None):
+        self.arm, self.sampler = arm, sampler
+        self.q0: np.ndarray | None = None
+        self.max_motion_rad = 0.0
+        self.max_sample = float("-inf")
+        world.add_period_hook(self.sample)
+
+    def start(self) -> None:
+        self.q0 = self.arm.joint_positions()
+
+    def sample(self) -> None:
+        if self.q0 is None:
+            return
+        self.max_motion_rad = max(self.max_motion_rad, float(np.max(np.abs(self.arm.joint_positions() - self.q0))))
+        if self.sampler is not None:
+            self.max_sample = max(self.max_sample, self.sampler())
+
+    @property
+    def max_motion_deg(self) -> float:
+        return float(np.degrees(self.max_motion_rad)) if self.q0 is not None else float("nan")
+
+
+class Do(py_trees.behaviour.Behaviour):
+    """Calls `action()` once and succeeds (start a watch, take a reading)."""
+
+    def __init__(self, name: str, action: Callable[[], None]):
+        super().__init__(name)
+        self.action = action
+
+    def update(self) -> Status:
+        self.action()
+        return Status.SUCCESS

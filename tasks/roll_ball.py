@@ -1,0 +1,121 @@
+"""roll_ball: in-hand rotation or translation of a 10 cm ball by the fingers' lateral
+swing, the arm still (paper §IV-B, Fig. 9(d)-(e)).
+
+The ball is handed over (held in place until the grasp). The right gripper, palm
+down, pinches it at its equator between the distal pads. Each finger's lateral
+joint moves its pad along y_G, across the closing direction:
+- `motion=rotate`: the fingers swing in opposite directions, so the two contacts
+  move apart along y_G and the ball rolls between them about the approach axis,
+  its centre staying put (rolling without slip turns it by ~d/R for a contact
+  travel d: 25 deg of swing at ~0.1 m from the lateral axis gives ~50 deg);
+- `motion=translate`: both swing the same way and carry the ball sideways
+  (~4 cm for 25 deg).
+Success, from simulator state: the ball still pinched by both fingers after the
+motion, no arm joint moved more than 0.5 deg, and the ball turned at least
+MIN_ROTATION_DEG about the approach axis (rotate) or moved at least
+MIN_TRANSLATION_MM along y_G (translate). Thresholds are about half of what the
+rolling geometry gives, leaving room for slip.
+"""
+import math
+
+import numpy as np
+import py_trees
+import pybullet as p
+
+from app.behaviours import MoveArmToPose, MoveLinear, SetGripperMode, WaitSim
+from app.behaviours.in_hand import Do, LetGo, StillnessWatch, SwingLateral
+from app.gripper.modes import AbAd
+from app.sim.props import hold_in_place, make_ball
+from app.sim.scene import FLANGE_DOWN
+from app.spatial import Pose, quat_to_matrix, rotation_vector
+from app.task_api import Condition, Task, Verdict
+
+SIDE = "right"
+BALL_CENTRE_XY = (0.45, -0.15)
+BALL_HEIGHT_M = 0.25          # centre above the table, where it is handed over
+BALL_RADIUS_M = 0.05
+# Open: root at its stop, distal links upright, pads 13 mm outside the ball's equator.
+OPEN = AbAd(root_flexion_deg=-35.0, lateral_deg=0.0, tip_deg=35.0)
+# The distal pads meet the ball's equator at a root angle of about -23 deg with the
+# distal link upright; the grasp asks for 25 deg more closing, the tip 20 deg more.
+GRASP = AbAd(root_flexion_deg=2.0, lateral_deg=0.0, tip_deg=43.0)
+BALL_BELOW_FLANGE_M = 0.149   # palm 45 mm + root axis offset and proximal link + half the distal pad
+SWING_DEG = 25.0
+SWING_S = 2.0
+MIN_ROTATION_DEG = 25.0
+MIN_TRANSLATION_MM = 20.0
+MAX_ARM_MOTION_DEG = 0.5
+
+
+def held_by_both(cid: int, gripper, body: int) -> bool:
+    touching = {c[3] for c in p.getContactPoints(gripper.body, body, physicsClientId=cid)}
+    return all(touching & {gripper.distal_links[f], *gripper.pad_links[f]} for f in ("a", "b"))
+
+
+class RollBall(Task):
+    name = "roll_ball"
+    description = "In-hand rotation or translation of a 10 cm ball by lateral finger swing, arm still."
+    conditions = (
+        Condition("motion", "rotate", choices=("rotate", "translate"), doc="opposite or same-direction swing"),
+        Condition("swing_deg", SWING_DEG, 5.0, 35.0, "deg", doc="lateral swing of each finger"),
+        Condition("ball_x_offset_m", 0.0, -0.005, 0.005, "m", randomise=True, doc="hand-over error, world x"),
+    )
+    time_limit_s = 20.0
+
+    def setup(self, ctx):
+        cid = ctx.world.cid
+        centre = (BALL_CENTRE_XY[0] + ctx.conditions["ball_x_offset_m"], BALL_CENTRE_XY[1],
+                  ctx.scene.table_top_z + BALL_HEIGHT_M)
+        self.ball = make_ball(cid, centre, BALL_RADIUS_M)
+        ctx.scene.dynamic_bodies.append(self.ball)
+        ctx.scene.prop_names[self.ball] = "ball"
+        self.holder = hold_in_place(cid, self.ball)
+        self.watch = StillnessWatch(ctx.world, ctx.scene.arms[SIDE])
+        self.start_pose = None
+
+    def _record_start(self, cid):
+        self.watch.start()
+        self.start_pose = p.getBasePositionAndOrientation(self.ball, physicsClientId=cid)
+
+    def build_tree(self, ctx):
+        scene, cid = ctx.scene, ctx.world.cid
+        gripper = scene.grippers[SIDE]
+        x = BALL_CENTRE_XY[0]
+        flange = (x, BALL_CENTRE_XY[1], scene.table_top_z + BALL_HEIGHT_M + BALL_BELOW_FLANGE_M)
+        swing = ctx.conditions["swing_deg"]
+        other = -swing if ctx.conditions["motion"] == "rotate" else swing
+        return py_trees.composites.Sequence("roll ball", memory=True, children=[
+            SetGripperMode("open", gripper, OPEN),
+            MoveArmToPose("above the ball", scene, SIDE, Pose(np.add(flange, (0, 0, 0.08)), FLANGE_DOWN)),
+            MoveLinear("fingers round the ball", scene, SIDE, (0, 0, -0.08), may_touch=("ball",), speed_scale=0.1),
+            SetGripperMode("pinch", gripper, GRASP),
+            WaitSim("squeeze", scene.world, 0.5),
+            LetGo("take the ball", cid, self.holder),
+            WaitSim("settle", scene.world, 0.5),
+            Do("arm still from here", lambda: self._record_start(cid)),
+            SwingLateral("roll", gripper, GRASP, {"a": (0.0, swing), "b": (0.0, other)}, SWING_S),
+            WaitSim("rest", scene.world, 0.5),
+        ])
+
+    def judge(self, ctx):
+        cid = ctx.world.cid
+        gripper = ctx.scene.grippers[SIDE]
+        held = held_by_both(cid, gripper, self.ball)
+        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.watch.max_motion_deg,
+                   "rotation_deg": float("nan"), "rotation_about_approach_deg": float("nan"),
+                   "translation_mm": float("nan")}
+        if self.start_pose is not None:
+            (p0, q0), (p1, q1) = self.start_pose, p.getBasePositionAndOrientation(self.ball, physicsClientId=cid)
+            relative = quat_to_matrix(q1) @ quat_to_matrix(q0).T      # world-frame rotation since the start
+            turn = rotation_vector(relative)
+            approach = quat_to_matrix(gripper.palm_pose().orientation)[:, 2]
+            y_g = quat_to_matrix(gripper.palm_pose().orientation)[:, 1]
+            metrics["rotation_deg"] = math.degrees(float(np.linalg.norm(turn)))
+            metrics["rotation_about_approach_deg"] = math.degrees(float(np.dot(turn, approach)))
+            metrics["translation_mm"] = 1000.0 * float(np.dot(np.subtract(p1, p0), y_g))
+        if ctx.conditions["motion"] == "rotate":
+            moved = abs(metrics["rotation_about_approach_deg"]) >= MIN_ROTATION_DEG
+        else:
+            moved = abs(metrics["translation_mm"]) >= MIN_TRANSLATION_MM
+        still = metrics["max_arm_joint_motion_deg"] < MAX_ARM_MOTION_DEG
+        return Verdict(bool(held and moved and still), metrics)

@@ -1,0 +1,99 @@
+"""turn_pen: in-hand rotation of a pen about its own axis by opposite lateral swings
+of the two fingers, the arm still (paper §IV-B, Fig. 9(f)).
+
+The pen is handed over upright (held in place until the grasp). The right gripper,
+palm down, pinches it between the distal pads; the fingers then swing laterally in
+opposite directions, so the two contacts move apart across the pen and roll it
+between them, like rolling a pencil between finger and thumb. Rolling without slip
+turns a pen of radius r by d/r for a contact travel d: 10 deg of swing at ~0.11 m
+from the lateral axis is ~19 mm, over three turns of a 5 mm pen, so the threshold
+(MIN_ROLL_DEG) leaves a wide margin for slip.
+Success, from simulator state: the pen still pinched by both fingers, rolled at
+least MIN_ROLL_DEG about its own axis, and no arm joint moved more than 0.5 deg.
+"""
+import math
+
+import numpy as np
+import py_trees
+import pybullet as p
+
+from app.behaviours import MoveArmToPose, MoveLinear, SetGripperMode, WaitSim
+from app.behaviours.in_hand import Do, LetGo, StillnessWatch, SwingLateral
+from app.gripper.modes import AbAd
+from app.sim.props import hold_in_place, make_pen
+from app.sim.scene import FLANGE_DOWN
+from app.spatial import Pose, quat_to_matrix, rotation_vector
+from app.task_api import Condition, Task, Verdict
+from tasks.roll_ball import held_by_both
+
+SIDE = "right"
+PEN_CENTRE_XY = (0.45, -0.15)
+PEN_HEIGHT_M = 0.25            # pen centre above the table, where it is handed over
+PEN_BELOW_FLANGE_M = 0.16      # the pen's middle level with the distal pads
+OPEN = AbAd(root_flexion_deg=-20.0, lateral_deg=0.0, tip_deg=0.0)
+# Straight fingers meet a 1 cm pen at about 10 deg of root flexion; ask for 20 more.
+GRASP = AbAd(root_flexion_deg=30.0, lateral_deg=0.0, tip_deg=10.0)
+SWING_DEG = 4.5
+SWING_S = 2.0
+MIN_ROLL_DEG = 45.0
+MAX_ARM_MOTION_DEG = 0.5
+
+
+class TurnPen(Task):
+    name = "turn_pen"
+    description = "Roll a pen about its axis between the fingertips by opposite lateral swings, arm still."
+    conditions = (
+        Condition("swing_deg", SWING_DEG, 2.0, 30.0, "deg", doc="lateral swing of each finger, in opposite directions"),
+        Condition("pen_x_offset_m", 0.0, -0.003, 0.003, "m", randomise=True, doc="hand-over error, world x"),
+    )
+    time_limit_s = 20.0
+
+    def setup(self, ctx):
+        cid = ctx.world.cid
+        centre = (PEN_CENTRE_XY[0] + ctx.conditions["pen_x_offset_m"], PEN_CENTRE_XY[1],
+                  ctx.scene.table_top_z + PEN_HEIGHT_M)
+        self.pen = make_pen(cid, centre)
+        ctx.scene.dynamic_bodies.append(self.pen)
+        ctx.scene.prop_names[self.pen] = "pen"
+        self.holder = hold_in_place(cid, self.pen)
+        self.watch = StillnessWatch(ctx.world, ctx.scene.arms[SIDE])
+        self.start_pose = None
+
+    def _record_start(self, cid):
+        self.watch.start()
+        self.start_pose = p.getBasePositionAndOrientation(self.pen, physicsClientId=cid)
+
+    def build_tree(self, ctx):
+        scene, cid = ctx.scene, ctx.world.cid
+        gripper = scene.grippers[SIDE]
+        flange = (PEN_CENTRE_XY[0], PEN_CENTRE_XY[1], scene.table_top_z + PEN_HEIGHT_M + PEN_BELOW_FLANGE_M)
+        swing = ctx.conditions["swing_deg"]
+        return py_trees.composites.Sequence("turn pen", memory=True, children=[
+            SetGripperMode("open", gripper, OPEN),
+            MoveArmToPose("above the pen", scene, SIDE, Pose(np.add(flange, (0, 0, 0.06)), FLANGE_DOWN)),
+            MoveLinear("fingers round the pen", scene, SIDE, (0, 0, -0.06), may_touch=("pen",), speed_scale=0.1),
+            SetGripperMode("pinch", gripper, GRASP),
+            WaitSim("squeeze", scene.world, 0.5),
+            LetGo("take the pen", cid, self.holder),
+            WaitSim("settle", scene.world, 0.5),
+            Do("arm still from here", lambda: self._record_start(cid)),
+            SwingLateral("roll", gripper, GRASP, {"a": (0.0, swing), "b": (0.0, -swing)}, SWING_S),
+            WaitSim("rest", scene.world, 0.5),
+        ])
+
+    def judge(self, ctx):
+        cid = ctx.world.cid
+        gripper = ctx.scene.grippers[SIDE]
+        held = held_by_both(cid, gripper, self.pen)
+        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.watch.max_motion_deg,
+                   "roll_deg": float("nan"), "tilt_deg": float("nan"), "drop_mm": float("nan")}
+        if self.start_pose is not None:
+            (p0, q0), (p1, q1) = self.start_pose, p.getBasePositionAndOrientation(self.pen, physicsClientId=cid)
+            turn = rotation_vector(quat_to_matrix(q1) @ quat_to_matrix(q0).T)
+            axis0, axis1 = quat_to_matrix(q0)[:, 2], quat_to_matrix(q1)[:, 2]
+            metrics["roll_deg"] = math.degrees(float(np.dot(turn, axis0)))
+            metrics["tilt_deg"] = math.degrees(math.acos(float(np.clip(abs(np.dot(axis0, axis1)), 0.0, 1.0))))
+            metrics["drop_mm"] = 1000.0 * (p0[2] - p1[2])
+        rolled = abs(metrics["roll_deg"]) >= MIN_ROLL_DEG
+        still = metrics["max_arm_joint_motion_deg"] < MAX_ARM_MOTION_DEG
+        return Verdict(bool(held and rolled and still), metrics)
