@@ -47,11 +47,6 @@ MIN_TRANSLATION_MM = 20.0
 MAX_ARM_MOTION_DEG = 0.5
 
 
-def held_by_both(cid: int, gripper, body: int) -> bool:
-    touching = {c[3] for c in p.getContactPoints(gripper.body, body, physicsClientId=cid)}
-    return all(touching & {gripper.distal_links[f], *gripper.pad_links[f]} for f in ("a", "b"))
-
-
 class RollBall(Task):
     name = "roll_ball"
     description = "In-hand rotation or translation of a 10 cm ball by lateral finger swing, arm still."
@@ -100,7 +95,7 @@ class RollBall(Task):
     def judge(self, ctx):
         cid = ctx.world.cid
         gripper = ctx.scene.grippers[SIDE]
-        held = held_by_both(cid, gripper, self.ball)
+        held = gripper.pinches(self.ball)
         metrics = {"held": float(held), "max_arm_joint_motion_deg": self.watch.max_motion_deg,
                    "rotation_deg": float("nan"), "rotation_about_approach_deg": float("nan"),
                    "translation_mm": float("nan")}

@@ -24,7 +24,6 @@ from app.sim.props import hold_in_place, make_pen
 from app.sim.scene import FLANGE_DOWN
 from app.spatial import Pose, quat_to_matrix, rotation_vector
 from app.task_api import Condition, Task, Verdict
-from tasks.roll_ball import held_by_both
 
 SIDE = "right"
 PEN_CENTRE_XY = (0.45, -0.15)
@@ -84,7 +83,7 @@ class TurnPen(Task):
     def judge(self, ctx):
         cid = ctx.world.cid
         gripper = ctx.scene.grippers[SIDE]
-        held = held_by_both(cid, gripper, self.pen)
+        held = gripper.pinches(self.pen)
         metrics = {"held": float(held), "max_arm_joint_motion_deg": self.watch.max_motion_deg,
                    "roll_deg": float("nan"), "tilt_deg": float("nan"), "drop_mm": float("nan")}
         if self.start_pose is not None:

@@ -133,6 +133,11 @@ class Gripper:
                            physicsClientId=self.world.cid)
         return np.array(s[4]) + quat_to_matrix(s[5]) @ np.array([0, 0, self.params.geometry.distal_length_m])
 
+    def pinches(self, body: int) -> bool:
+        """Both fingers touch `body` with their distal link or a pad (simulator contacts)."""
+        touching = {c[3] for c in p.getContactPoints(self.body, body, physicsClientId=self.world.cid)}
+        return all(touching & {self.distal_links[f], *self.pad_links[f]} for f in FINGERS)
+
     def to_gripper_frame(self, point_world) -> np.ndarray:
         palm = self.palm_pose()
         return quat_to_matrix(palm.orientation).T @ (np.asarray(point_world) - np.asarray(palm.position))

@@ -117,7 +117,7 @@ def fill_cup(cid: int, cup: Cup, liquid: LiquidSpec = LiquidSpec()) -> list[int]
     z = spec.bottom_m + 1.05 * r
     layer = 0
     while len(positions) < liquid.count:
-        if z + r > spec.height_m + 0.1:
+        if z > spec.height_m + r:  # one loose layer may start above the rim: it settles into the gaps
             raise ValueError(f"{liquid.count} spheres of {1000 * r:g} mm do not fit in the cup")
         inner = spec.inner_bottom_radius_m + (z - spec.bottom_m) * math.tan(spec.flare_rad) - 1.1 * r
         shift = spacing / 2 if layer % 2 else 0.0  # alternate layers nest in the gaps below
