@@ -4,10 +4,13 @@ swing, the arm still (paper §IV-B, Fig. 9(d)-(e)).
 The ball is handed over (held in place until the grasp). The right gripper, palm
 down, pinches it at its equator between the distal pads. Each finger's lateral
 joint moves its pad along y_G, across the closing direction:
-- `motion=rotate`: the fingers swing in opposite directions, so the two contacts
-  move apart along y_G and the ball rolls between them about the approach axis,
-  its centre staying put (rolling without slip turns it by ~d/R for a contact
-  travel d: 25 deg of swing at ~0.1 m from the lateral axis gives ~50 deg);
+- `motion=rotate`: the fingers swing in opposite directions, so the two pads move
+  apart along y_G and turn the ball about the approach axis, its centre staying
+  put. Measured (seed 0): it rolls until the contacts reach the 22 mm pads' edges
+  (11 mm, ~13 deg), then the pad edges carry it round like a knob while the roots
+  close in (-23 -> -8 deg): ~75 deg for 25 deg of swing, more than pure rolling
+  (d/R = 0.104 sin 25 / 0.05, ~50 deg) would give. Real silicone pads are rounded
+  and deform; ours are boxes, so treat the edge phase as approximate;
 - `motion=translate`: both swing the same way and carry the ball sideways
   (~4 cm for 25 deg).
 Success, from simulator state: the ball still pinched by both fingers after the
