@@ -106,7 +106,12 @@ class Arm:
         return (float(np.linalg.norm(np.subtract(now.position, target.position))),
                 angle_between_deg(target.orientation, now.orientation))
 
-    def reached(self, q_target, position_tol_rad: float = 2e-3, velocity_tol: float = 1e-2) -> bool:
+    def reached(self, q_target, position_tol_rad: float = 2e-3, velocity_tol: float = 1e-2,
+                velocity=None) -> bool:
+        """At `q_target` and at rest. `velocity`: the joints' mean velocity over the last
+        control period, if the caller has it; the instantaneous one picks up physics-step
+        jitter (a held towel dragging on the table shakes the wrist at ~0.01 rad/s)."""
         states = p.getJointStates(self.body, self.joints, physicsClientId=self.world.cid)
-        q, v = np.array([s[0] for s in states]), np.array([s[1] for s in states])
+        q = np.array([s[0] for s in states])
+        v = np.array([s[1] for s in states]) if velocity is None else np.asarray(velocity)
         return bool(np.max(np.abs(q - q_target)) < position_tol_rad and np.max(np.abs(v)) < velocity_tol)

@@ -50,6 +50,7 @@ class ArmMotion(py_trees.behaviour.Behaviour):
         self.goal_q: np.ndarray | None = None
         self.tracking_error_rad = 0.0  # largest |commanded - actual| joint error so far
         self._t0 = 0.0
+        self._q_prev: np.ndarray | None = None
 
     def plan(self):
         """Return a trajectory over the concatenated joints of `self.arms`, or a reason (str)."""
@@ -67,6 +68,7 @@ class ArmMotion(py_trees.behaviour.Behaviour):
         self.trajectory = planned
         self.goal_q = planned.waypoints[-1]
         self._t0 = self.scene.world.sim_time
+        self._q_prev = None
 
     def current(self) -> np.ndarray:
         return np.concatenate([a.joint_positions() for a in self.arms])
@@ -78,12 +80,17 @@ class ArmMotion(py_trees.behaviour.Behaviour):
         q, v, _ = self.trajectory.sample(t)
         # How far the joints are from what they were told to hold last tick.
         held = np.concatenate([a.target for a in self.arms])
-        self.tracking_error_rad = max(self.tracking_error_rad, float(np.max(np.abs(held - self.current()))))
+        now = self.current()
+        self.tracking_error_rad = max(self.tracking_error_rad, float(np.max(np.abs(held - now))))
+        mean_velocity = None if self._q_prev is None else (now - self._q_prev) / self.scene.world.config.control_dt
+        self._q_prev = now
         for i, arm in enumerate(self.arms):
             arm.command(q[6 * i:6 * i + 6], v[6 * i:6 * i + 6])
         if t < self.trajectory.duration:
             return Status.RUNNING
-        if all(arm.reached(self.goal_q[6 * i:6 * i + 6]) for i, arm in enumerate(self.arms)):
+        if mean_velocity is not None and all(
+                arm.reached(self.goal_q[6 * i:6 * i + 6], velocity=mean_velocity[6 * i:6 * i + 6])
+                for i, arm in enumerate(self.arms)):
             return Status.SUCCESS
         if t > self.trajectory.duration + self.settle_timeout_s:
             self.feedback_message = "joints did not settle on the goal"
