@@ -68,10 +68,13 @@ def line_steps(start: Pose, end: Pose, step_m: float) -> int:
 
 def first_collision(world: CollisionWorld, robots: list[str], paths: list[np.ndarray],
                     allowed: frozenset = frozenset()) -> str:
-    """'' when every waypoint (the robots' paths taken together) is clear, else why not."""
-    from planners.ompl_planner import describe_collision
-    n = len(paths[0])
+    """'' when the robots' paths, taken together, are clear between their waypoints as
+    well as at them (dense re-check, as for planned paths), else why not."""
+    from planners.ompl_planner import PlannerSettings, describe_collision, edge_valid
+    step = PlannerSettings().dense_step_rad
+    joined = np.hstack(paths)
+    n = len(joined)
     for k in range(1, n):
-        if not world.is_valid({r: path[k] for r, path in zip(robots, paths)}, allowed):
+        if not edge_valid(world, robots, joined[k - 1], joined[k], step, allowed):
             return f"collision {100 * k / (n - 1):.0f}% of the way along the line: {describe_collision(world)}"
     return ""

@@ -194,6 +194,15 @@ class CollisionWorld:
         self.last_hits = self.colliding_pairs(allowed, moving, margin_m)
         return not self.last_hits
 
+    def clearance(self, robot: str, obstacle: str, max_distance_m: float = 0.05) -> float:
+        """Distance (m, negative when they overlap) between a robot and an obstacle in
+        the current configuration, from closest-point queries: exact near contact,
+        where the contact points behind `colliding_pairs` are not (box-box pairs
+        report nothing at 1 mm and spurious 0.1 mm overlaps)."""
+        points = p.getClosestPoints(self.robots[robot].body, self.obstacles[obstacle], max_distance_m,
+                                    physicsClientId=self.cid)
+        return min((c[8] for c in points), default=max_distance_m)
+
     def link_name(self, body: int, link: int) -> str:
         if link == -1:
             return "base"

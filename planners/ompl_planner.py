@@ -3,10 +3,12 @@
 A query names the robots it moves; everything else in the `CollisionWorld` stays
 where it is (the other arm is an obstacle). The path OMPL returns is simplified by a
 fixed amount of work (not of time: the same seed gives the same path on a loaded
-machine), then re-checked densely, every `dense_step_rad` of the largest joint
-change, with the clearance margin. A joint step of d rad moves no point of the arm
-more than d * 1 m, so at 2 mrad no real contact can hide between samples that keep
-2 mm of clearance. A path that fails is thrown away and planned again within the
+machine), then re-checked densely, every `dense_step_rad` of summed joint change
+(the L1 norm), with the clearance margin. No point of the arm is more than 1 m from
+any joint axis, so joint changes summing to d rad move no point more than d * 1 m:
+at 2 mrad no real contact can hide between samples that keep 2 mm of clearance.
+(The largest single joint change is not enough: six joints turning 2 mrad together
+moved a fingertip through 0.2 mm of a wall, found by a 1 mrad re-check.) A path that fails is thrown away and planned again within the
 remaining time budget, never returned. Expected failures come back as a
 `PlanResult` with a status and a one-line reason, never as exceptions.
 """
@@ -56,7 +58,9 @@ def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def edge_valid(world: CollisionWorld, robots, a, b, step_rad, allowed=frozenset(), margin_m=None) -> bool:
-    n = max(1, int(np.ceil(np.max(np.abs(b - a)) / step_rad)))
+    """Checks every `step_rad` of summed joint change (see the module docstring): summed
+    over both arms when both move, since two arms can close on each other twice as fast."""
+    n = max(1, int(np.ceil(np.sum(np.abs(b - a)) / step_rad)))
     return all(world.is_valid(split(robots, a + (b - a) * (k / n)), allowed, margin_m) for k in range(1, n + 1))
 
 

@@ -47,3 +47,14 @@ def test_position_control_holds_the_arm_against_gravity(world):
     world.run_for(2.0)
     error_m, error_deg = s.arms["left"].flange_error(home)
     assert error_m < 1e-3 and error_deg < 0.2
+
+
+def test_reached_judges_rest_by_the_velocity_it_is_given(world):
+    from app.sim.scene import build_scene
+    s = build_scene(world)
+    arm = s.arms["left"]
+    world.run_for(0.5)
+    q = arm.joint_positions()
+    assert arm.reached(q) and arm.reached(q, velocity=np.zeros(6))
+    assert not arm.reached(q, velocity=np.full(6, 0.02))    # moving, though at the goal
+    assert not arm.reached(q + 0.01, velocity=np.zeros(6))  # at rest, but 10 mrad off
