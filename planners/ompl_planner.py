@@ -8,7 +8,7 @@ machine), then re-checked densely, every `dense_step_rad` of summed joint change
 any joint axis, so joint changes summing to d rad move no point more than d * 1 m:
 at 2 mrad no real contact can hide between samples that keep 2 mm of clearance.
 (The largest single joint change is not enough: six joints turning 2 mrad together
-moved a fingertip through 0.2 mm of a wall, found by a 1 mrad re-check.)
+can move a fingertip several millimetres.)
 Known gap: the margin is read from `CollisionWorld.colliding_pairs`, i.e. contact
 points, which for box-box pairs miss near contact (nothing within 3 mm at a true
 0.9 mm). Paths stay clear (true clearance >= 0.2 mm over 45 test plans, by the exact
