@@ -25,12 +25,11 @@ import numpy as np
 import py_trees
 import pybullet as p
 
-from app.behaviours import MoveArmToPose, MoveLinear, SetGripperMode, WaitSim
-from app.behaviours.in_hand import Do, LetGo, StillnessWatch, SwingLateral
+from app.behaviours import WaitSim
+from app.behaviours.in_hand import HandedProp, SwingLateral
 from app.gripper.modes import AbAd
-from app.sim.props import hold_in_place, make_ball
-from app.sim.scene import FLANGE_DOWN
-from app.spatial import Pose, quat_to_matrix, rotation_vector
+from app.sim.props import make_ball
+from app.spatial import quat_to_matrix, rotation_vector
 from app.task_api import Condition, Task, Verdict
 
 SIDE = "right"
@@ -64,33 +63,17 @@ class RollBall(Task):
         cid = ctx.world.cid
         centre = (BALL_CENTRE_XY[0] + ctx.conditions["ball_x_offset_m"], BALL_CENTRE_XY[1],
                   ctx.scene.table_top_z + BALL_HEIGHT_M)
-        self.ball = make_ball(cid, centre, BALL_RADIUS_M)
-        ctx.scene.dynamic_bodies.append(self.ball)
-        ctx.scene.prop_names[self.ball] = "ball"
-        self.holder = hold_in_place(cid, self.ball)
-        self.watch = StillnessWatch(ctx.world, ctx.scene.arms[SIDE])
-        self.start_pose = None
-
-    def _record_start(self, cid):
-        self.watch.start()
-        self.start_pose = p.getBasePositionAndOrientation(self.ball, physicsClientId=cid)
+        self.prop = HandedProp(ctx, SIDE, make_ball(cid, centre, BALL_RADIUS_M), "ball")
 
     def build_tree(self, ctx):
-        scene, cid = ctx.scene, ctx.world.cid
+        scene = ctx.scene
         gripper = scene.grippers[SIDE]
         x = BALL_CENTRE_XY[0]
         flange = (x, BALL_CENTRE_XY[1], scene.table_top_z + BALL_HEIGHT_M + BALL_BELOW_FLANGE_M)
         swing = ctx.conditions["swing_deg"]
         other = -swing if ctx.conditions["motion"] == "rotate" else swing
         return py_trees.composites.Sequence("roll ball", memory=True, children=[
-            SetGripperMode("open", gripper, OPEN),
-            MoveArmToPose("above the ball", scene, SIDE, Pose(np.add(flange, (0, 0, 0.08)), FLANGE_DOWN)),
-            MoveLinear("fingers round the ball", scene, SIDE, (0, 0, -0.08), may_touch=("ball",), speed_scale=0.1),
-            SetGripperMode("pinch", gripper, GRASP),
-            WaitSim("squeeze", scene.world, 0.5),
-            LetGo("take the ball", cid, self.holder),
-            WaitSim("settle", scene.world, 0.5),
-            Do("arm still from here", lambda: self._record_start(cid)),
+            *self.prop.take(scene, flange, OPEN, GRASP, 0.08),
             SwingLateral("roll", gripper, GRASP, {"a": (0.0, swing), "b": (0.0, other)}, SWING_S),
             WaitSim("rest", scene.world, 0.5),
         ])
@@ -98,12 +81,12 @@ class RollBall(Task):
     def judge(self, ctx):
         cid = ctx.world.cid
         gripper = ctx.scene.grippers[SIDE]
-        held = gripper.pinches(self.ball)
-        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.watch.max_motion_deg,
+        held = gripper.pinches(self.prop.body)
+        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "rotation_deg": float("nan"), "rotation_about_approach_deg": float("nan"),
                    "translation_mm": float("nan")}
-        if self.start_pose is not None:
-            (p0, q0), (p1, q1) = self.start_pose, p.getBasePositionAndOrientation(self.ball, physicsClientId=cid)
+        if self.prop.start_pose is not None:
+            (p0, q0), (p1, q1) = self.prop.start_pose, p.getBasePositionAndOrientation(self.prop.body, physicsClientId=cid)
             relative = quat_to_matrix(q1) @ quat_to_matrix(q0).T      # world-frame rotation since the start
             turn = rotation_vector(relative)
             approach = quat_to_matrix(gripper.palm_pose().orientation)[:, 2]

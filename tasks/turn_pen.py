@@ -17,12 +17,11 @@ import numpy as np
 import py_trees
 import pybullet as p
 
-from app.behaviours import MoveArmToPose, MoveLinear, SetGripperMode, WaitSim
-from app.behaviours.in_hand import Do, LetGo, StillnessWatch, SwingLateral
+from app.behaviours import WaitSim
+from app.behaviours.in_hand import HandedProp, SwingLateral
 from app.gripper.modes import AbAd
-from app.sim.props import hold_in_place, make_pen
-from app.sim.scene import FLANGE_DOWN
-from app.spatial import Pose, quat_to_matrix, rotation_vector
+from app.sim.props import make_pen
+from app.spatial import quat_to_matrix, rotation_vector
 from app.task_api import Condition, Task, Verdict
 
 SIDE = "right"
@@ -51,31 +50,15 @@ class TurnPen(Task):
         cid = ctx.world.cid
         centre = (PEN_CENTRE_XY[0] + ctx.conditions["pen_x_offset_m"], PEN_CENTRE_XY[1],
                   ctx.scene.table_top_z + PEN_HEIGHT_M)
-        self.pen = make_pen(cid, centre)
-        ctx.scene.dynamic_bodies.append(self.pen)
-        ctx.scene.prop_names[self.pen] = "pen"
-        self.holder = hold_in_place(cid, self.pen)
-        self.watch = StillnessWatch(ctx.world, ctx.scene.arms[SIDE])
-        self.start_pose = None
-
-    def _record_start(self, cid):
-        self.watch.start()
-        self.start_pose = p.getBasePositionAndOrientation(self.pen, physicsClientId=cid)
+        self.prop = HandedProp(ctx, SIDE, make_pen(cid, centre), "pen")
 
     def build_tree(self, ctx):
-        scene, cid = ctx.scene, ctx.world.cid
+        scene = ctx.scene
         gripper = scene.grippers[SIDE]
         flange = (PEN_CENTRE_XY[0], PEN_CENTRE_XY[1], scene.table_top_z + PEN_HEIGHT_M + PEN_BELOW_FLANGE_M)
         swing = ctx.conditions["swing_deg"]
         return py_trees.composites.Sequence("turn pen", memory=True, children=[
-            SetGripperMode("open", gripper, OPEN),
-            MoveArmToPose("above the pen", scene, SIDE, Pose(np.add(flange, (0, 0, 0.06)), FLANGE_DOWN)),
-            MoveLinear("fingers round the pen", scene, SIDE, (0, 0, -0.06), may_touch=("pen",), speed_scale=0.1),
-            SetGripperMode("pinch", gripper, GRASP),
-            WaitSim("squeeze", scene.world, 0.5),
-            LetGo("take the pen", cid, self.holder),
-            WaitSim("settle", scene.world, 0.5),
-            Do("arm still from here", lambda: self._record_start(cid)),
+            *self.prop.take(scene, flange, OPEN, GRASP, 0.06),
             SwingLateral("roll", gripper, GRASP, {"a": (0.0, swing), "b": (0.0, -swing)}, SWING_S),
             WaitSim("rest", scene.world, 0.5),
         ])
@@ -83,11 +66,11 @@ class TurnPen(Task):
     def judge(self, ctx):
         cid = ctx.world.cid
         gripper = ctx.scene.grippers[SIDE]
-        held = gripper.pinches(self.pen)
-        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.watch.max_motion_deg,
+        held = gripper.pinches(self.prop.body)
+        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "roll_deg": float("nan"), "tilt_deg": float("nan"), "drop_mm": float("nan")}
-        if self.start_pose is not None:
-            (p0, q0), (p1, q1) = self.start_pose, p.getBasePositionAndOrientation(self.pen, physicsClientId=cid)
+        if self.prop.start_pose is not None:
+            (p0, q0), (p1, q1) = self.prop.start_pose, p.getBasePositionAndOrientation(self.prop.body, physicsClientId=cid)
             turn = rotation_vector(quat_to_matrix(q1) @ quat_to_matrix(q0).T)
             axis0, axis1 = quat_to_matrix(q0)[:, 2], quat_to_matrix(q1)[:, 2]
             metrics["roll_deg"] = math.degrees(float(np.dot(turn, axis0)))

@@ -9,7 +9,13 @@ import py_trees
 import pybullet as p
 from py_trees.common import Status
 
+from app.behaviours.arm_motion import MoveArmToPose, MoveLinear
+from app.behaviours.gripper_commands import SetGripperMode
+from app.behaviours.perception import WaitSim
 from app.gripper.modes import AbAd
+from app.sim.props import hold_in_place
+from app.sim.scene import FLANGE_DOWN
+from app.spatial import Pose
 
 
 class SwingLateral(py_trees.behaviour.Behaviour):
@@ -83,3 +89,38 @@ class Do(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         self.action()
         return Status.SUCCESS
+
+
+class HandedProp:
+    """A prop handed over to one gripper and then moved by its fingers only: held in
+    place until the pinch, pinched palm-down from above, then let go of by the
+    'hand'; `record_start()` starts the arm-stillness watch and notes the prop's pose."""
+
+    def __init__(self, ctx, side: str, body: int, name: str):
+        self.side, self.body, self.name, self.cid = side, body, name, ctx.world.cid
+        ctx.scene.dynamic_bodies.append(body)
+        ctx.scene.prop_names[body] = name
+        self.holder = hold_in_place(self.cid, body)
+        self.watch = StillnessWatch(ctx.world, ctx.scene.arms[side])
+        self.start_pose = None
+
+    def record_start(self) -> None:
+        self.watch.start()
+        self.start_pose = p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
+
+    def take(self, scene, flange_position, open_command: AbAd, grasp: AbAd, descent_m: float) -> list:
+        """Behaviours: open, over the prop, straight down round it, pinch, let go, settle,
+        start the watch. `flange_position`: where the flange pinches (palm down)."""
+        gripper = scene.grippers[self.side]
+        above = Pose(tuple(np.add(flange_position, (0, 0, descent_m))), FLANGE_DOWN)
+        return [
+            SetGripperMode("open", gripper, open_command),
+            MoveArmToPose(f"above the {self.name}", scene, self.side, above),
+            MoveLinear(f"fingers round the {self.name}", scene, self.side, (0, 0, -descent_m),
+                       may_touch=(self.name,), speed_scale=0.1),
+            SetGripperMode("pinch", gripper, grasp),
+            WaitSim("squeeze", scene.world, 0.5),
+            LetGo(f"take the {self.name}", self.cid, self.holder),
+            WaitSim("settle", scene.world, 0.5),
+            Do("arm still from here", self.record_start),
+        ]
