@@ -23,13 +23,12 @@ import math
 
 import numpy as np
 import py_trees
-import pybullet as p
 
 from app.behaviours import WaitSim
 from app.behaviours.in_hand import HandedProp, SwingLateral
 from app.gripper.modes import AbAd
 from app.sim.props import make_ball
-from app.spatial import quat_to_matrix, rotation_vector
+from app.spatial import quat_to_matrix
 from app.task_api import Condition, Task, Verdict
 
 SIDE = "right"
@@ -79,21 +78,19 @@ class RollBall(Task):
         ])
 
     def judge(self, ctx):
-        cid = ctx.world.cid
         gripper = ctx.scene.grippers[SIDE]
         held = gripper.pinches(self.prop.body)
         metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "rotation_deg": float("nan"), "rotation_about_approach_deg": float("nan"),
                    "translation_mm": float("nan")}
-        if self.prop.start_pose is not None:
-            (p0, q0), (p1, q1) = self.prop.start_pose, p.getBasePositionAndOrientation(self.prop.body, physicsClientId=cid)
-            relative = quat_to_matrix(q1) @ quat_to_matrix(q0).T      # world-frame rotation since the start
-            turn = rotation_vector(relative)
-            approach = quat_to_matrix(gripper.palm_pose().orientation)[:, 2]
-            y_g = quat_to_matrix(gripper.palm_pose().orientation)[:, 1]
+        motion = self.prop.motion_since_start()
+        if motion is not None:
+            moved, turn, _ = motion
+            palm = quat_to_matrix(gripper.palm_pose().orientation)
             metrics["rotation_deg"] = math.degrees(float(np.linalg.norm(turn)))
-            metrics["rotation_about_approach_deg"] = math.degrees(float(np.dot(turn, approach)))
-            metrics["translation_mm"] = 1000.0 * float(np.dot(np.subtract(p1, p0), y_g))
+            metrics["rotation_about_approach_deg"] = math.degrees(float(np.dot(turn, palm[:, 2])))
+            metrics["translation_mm"] = 1000.0 * float(np.dot(moved, palm[:, 1]))   # along y_G
+
         if ctx.conditions["motion"] == "rotate":
             moved = abs(metrics["rotation_about_approach_deg"]) >= MIN_ROTATION_DEG
         else:

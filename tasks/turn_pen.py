@@ -21,7 +21,7 @@ from app.behaviours import WaitSim
 from app.behaviours.in_hand import HandedProp, SwingLateral
 from app.gripper.modes import AbAd
 from app.sim.props import make_pen
-from app.spatial import quat_to_matrix, rotation_vector
+from app.spatial import quat_to_matrix
 from app.task_api import Condition, Task, Verdict
 
 SIDE = "right"
@@ -69,13 +69,14 @@ class TurnPen(Task):
         held = gripper.pinches(self.prop.body)
         metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "roll_deg": float("nan"), "tilt_deg": float("nan"), "drop_mm": float("nan")}
-        if self.prop.start_pose is not None:
-            (p0, q0), (p1, q1) = self.prop.start_pose, p.getBasePositionAndOrientation(self.prop.body, physicsClientId=cid)
-            turn = rotation_vector(quat_to_matrix(q1) @ quat_to_matrix(q0).T)
-            axis0, axis1 = quat_to_matrix(q0)[:, 2], quat_to_matrix(q1)[:, 2]
+        motion = self.prop.motion_since_start()
+        if motion is not None:
+            moved, turn, start = motion
+            axis0 = start[:, 2]
+            axis1 = quat_to_matrix(p.getBasePositionAndOrientation(self.prop.body, physicsClientId=cid)[1])[:, 2]
             metrics["roll_deg"] = math.degrees(float(np.dot(turn, axis0)))
             metrics["tilt_deg"] = math.degrees(math.acos(float(np.clip(abs(np.dot(axis0, axis1)), 0.0, 1.0))))
-            metrics["drop_mm"] = 1000.0 * (p0[2] - p1[2])
+            metrics["drop_mm"] = -1000.0 * float(moved[2])
         rolled = abs(metrics["roll_deg"]) >= MIN_ROLL_DEG
         still = metrics["max_arm_joint_motion_deg"] < MAX_ARM_MOTION_DEG
         return Verdict(bool(held and rolled and still), metrics)

@@ -15,7 +15,7 @@ from app.behaviours.perception import WaitSim
 from app.gripper.modes import AbAd
 from app.sim.props import hold_in_place
 from app.sim.scene import FLANGE_DOWN
-from app.spatial import Pose
+from app.spatial import Pose, quat_to_matrix, rotation_vector
 
 
 class SwingLateral(py_trees.behaviour.Behaviour):
@@ -107,6 +107,16 @@ class HandedProp:
     def record_start(self) -> None:
         self.watch.start()
         self.start_pose = p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
+
+    def motion_since_start(self):
+        """(displacement m (3,), world rotation vector rad (3,), start orientation as a
+        matrix) of the prop since `record_start()`, from the simulator; None before it."""
+        if self.start_pose is None:
+            return None
+        (p0, q0) = self.start_pose
+        p1, q1 = p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
+        r0 = quat_to_matrix(q0)
+        return np.subtract(p1, p0), rotation_vector(quat_to_matrix(q1) @ r0.T), r0
 
     def take(self, scene, flange_position, open_command: AbAd, grasp: AbAd, descent_m: float) -> list:
         """Behaviours: open, over the prop, straight down round it, pinch, let go, settle,
