@@ -33,3 +33,16 @@ def test_settling_that_cannot_happen_fails_with_a_reason(world):
     node = SetGripperMode("close fast", gripper, AbAd(60, 0, 80), timeout_s=0.01)
     assert tick(world, node) == Status.FAILURE
     assert "did not settle" in node.feedback_message
+
+
+def test_ramp_abad_moves_the_posture_gradually_and_ends_at_the_target(world):
+    from app.behaviours.gripper_commands import RampAbAd
+    gripper = mount_on_stand(world)
+    start, end = AbAd(root_flexion_deg=-10, tip_deg=5), AbAd(root_flexion_deg=10, tip_deg=-5)  # pads meet at 13.5
+    ramp = RampAbAd("ramp", gripper, start, end, duration_s=1.0)
+    assert tick(world, ramp, seconds=0.5) == Status.RUNNING
+    halfway = np.degrees(gripper.joint_angles()["a_root_flexion"])
+    assert tick(world, ramp, seconds=1.5) == Status.SUCCESS
+    world.run_for(0.5)
+    final = np.degrees(gripper.joint_angles()["a_root_flexion"])
+    assert -6 < halfway < 6 and abs(final - 10) < 1.5

@@ -13,7 +13,7 @@ import py_trees
 from py_trees.common import Status
 
 from app.gripper.gripper import Gripper
-from app.gripper.modes import GripperCommand, Open, Power
+from app.gripper.modes import AbAd, GripperCommand, Open, Power
 
 
 class SetGripperMode(py_trees.behaviour.Behaviour):
@@ -50,3 +50,25 @@ def OpenGripper(name: str, gripper: Gripper, **kwargs) -> SetGripperMode:
 def CloseGripper(name: str, gripper: Gripper, command: GripperCommand = Power(), **kwargs) -> SetGripperMode:
     """Close in Power mode by default; pass an AbAd command for a gentle pinch."""
     return SetGripperMode(name, gripper, command, **kwargs)
+
+
+class RampAbAd(py_trees.behaviour.Behaviour):
+    """Moves an Ab/Ad posture from `start` to `end` (all three angles, linearly) over
+    `duration_s`, one command per tick; succeeds at the end. A slow close lets the
+    fingertips drag what they press on instead of snapping shut over it."""
+
+    def __init__(self, name: str, gripper: Gripper, start: AbAd, end: AbAd, duration_s: float):
+        super().__init__(name)
+        self.gripper, self.start, self.end, self.duration_s = gripper, start, end, duration_s
+        self._t0 = 0.0
+
+    def initialise(self) -> None:
+        self._t0 = self.gripper.world.sim_time
+
+    def update(self) -> Status:
+        s = min(1.0, (self.gripper.world.sim_time - self._t0) / self.duration_s)
+        a, b = self.start, self.end
+        self.gripper.command(AbAd(a.root_flexion_deg + s * (b.root_flexion_deg - a.root_flexion_deg),
+                                  a.lateral_deg + s * (b.lateral_deg - a.lateral_deg),
+                                  a.tip_deg + s * (b.tip_deg - a.tip_deg), finger=self.end.finger))
+        return Status.SUCCESS if s >= 1.0 else Status.RUNNING

@@ -7,6 +7,7 @@ step). Commands set this gripper's chambers on the shared control board.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
@@ -15,8 +16,31 @@ from app.gripper.kinematics import FingerAngles, fingertip_inverse
 from app.gripper.modes import AbAd, GripperCommand, chamber_plan
 from app.gripper.params import CHAMBERS_PER_FINGER, FINGERS, JOINTS_PER_FINGER
 from app.gripper.pneumatics import ValveMode
-from app.gripper.urdf import finger_link_inertias
+from app.gripper.urdf import finger_link_inertias, side_sign
 from app.spatial import Pose, quat_to_matrix
+
+
+@dataclass(frozen=True)
+class PadFace:
+    """The inner (gripping) face of a distal pad, in world coordinates: its centre,
+    the pad's rotation (columns: pad x = across the pad, y = across the finger,
+    z = along the finger), the face's inward normal, and the face's half-size
+    along pad y and z."""
+    centre: np.ndarray
+    rotation: np.ndarray
+    normal: np.ndarray
+    half_width: float
+    half_length: float
+
+    def local(self, points) -> np.ndarray:
+        """Points (N, 3) in face coordinates: (height above the face, pad y, pad z)."""
+        d = np.atleast_2d(points) - self.centre
+        return np.column_stack([d @ self.normal, d @ self.rotation[:, 1], d @ self.rotation[:, 2]])
+
+    def covers(self, points, margin: float = 0.0) -> np.ndarray:
+        """Which points (N, 3) project inside the face's footprint."""
+        local = self.local(points)
+        return (np.abs(local[:, 1]) <= self.half_width + margin) & (np.abs(local[:, 2]) <= self.half_length + margin)
 
 
 class Gripper:
@@ -132,6 +156,20 @@ class Gripper:
         s = p.getLinkState(self.body, self.distal_links[finger], computeForwardKinematics=True,
                            physicsClientId=self.world.cid)
         return np.array(s[4]) + quat_to_matrix(s[5]) @ np.array([0, 0, self.params.geometry.distal_length_m])
+
+    def distal_pad_faces(self) -> dict[str, PadFace]:
+        """Each finger's distal pad face, where a pinch holds what lies between them."""
+        g = self.params.geometry
+        span = g.distal_pad_span
+        faces = {}
+        for f in FINGERS:
+            s = p.getLinkState(self.body, self.pad_links[f][1], computeForwardKinematics=True,
+                               physicsClientId=self.world.cid)
+            rotation = quat_to_matrix(s[5])
+            normal = side_sign(f) * rotation[:, 0]
+            centre = np.array(s[4]) + normal * g.pad_thickness_m / 2
+            faces[f] = PadFace(centre, rotation, normal, g.link_width_m / 2, (span[1] - span[0]) * g.distal_length_m / 2)
+        return faces
 
     def pinches(self, body: int) -> bool:
         """Both fingers touch `body` with their distal link or a pad (simulator contacts)."""

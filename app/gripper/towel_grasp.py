@@ -77,19 +77,7 @@ class TowelGrasp:
         return [float(torques[gripper.joint_slice][gripper.joint_names.index(n)]) for n in names]
 
     def _pad_friction_through_towel(self, gripper, nodes: np.ndarray) -> None:
-        cid = gripper.world.cid
-        spacing = self.towel.config.size_m / (self.towel.n - 1)
-        for f in FINGERS:
-            for link in gripper.pad_links[f] + (gripper.distal_links[f],):
-                points = [c[5] for c in p.getContactPoints(gripper.body, self.table, link, -1, physicsClientId=cid)]
-                over = bool(points) and bool(np.min(np.linalg.norm(
-                    nodes[:, None, :2] - np.array(points)[None, :, :2], axis=2)) < spacing)
-                key = (gripper.body, link)
-                if self._pad_over_towel.get(key, False) != over:
-                    own = gripper.params.pad_friction if link in gripper.pad_links[f] else gripper.params.link_friction
-                    friction = self.towel.config.friction if over else own
-                    p.changeDynamics(gripper.body, link, lateralFriction=friction, physicsClientId=cid)
-                    self._pad_over_towel[key] = over
+        pad_friction_through_towel(gripper, self.towel, self.table, nodes, self._pad_over_towel)
 
     def update(self) -> None:
         nodes = self.towel.node_positions()
@@ -129,3 +117,21 @@ class TowelGrasp:
         for anchor in self.anchors[name]:
             p.removeConstraint(anchor, physicsClientId=self.towel.cid)
         self.anchors[name], self.held_nodes[name] = [], []
+
+
+def pad_friction_through_towel(gripper, towel, table: int, nodes: np.ndarray, state: dict) -> None:
+    """While a pad's table contacts lie under the towel, the pad takes the towel's
+    friction coefficient, and its own again elsewhere (`state` remembers which)."""
+    cid = gripper.world.cid
+    spacing = towel.config.size_m / (towel.n - 1)
+    for f in FINGERS:
+        for link in gripper.pad_links[f] + (gripper.distal_links[f],):
+            points = [c[5] for c in p.getContactPoints(gripper.body, table, link, -1, physicsClientId=cid)]
+            over = bool(points) and bool(np.min(np.linalg.norm(
+                nodes[:, None, :2] - np.array(points)[None, :, :2], axis=2)) < spacing)
+            key = (gripper.body, link)
+            if state.get(key, False) != over:
+                own = gripper.params.pad_friction if link in gripper.pad_links[f] else gripper.params.link_friction
+                p.changeDynamics(gripper.body, link, lateralFriction=towel.config.friction if over else own,
+                                 physicsClientId=cid)
+                state[key] = over

@@ -32,8 +32,16 @@ class TowelConfig:
     rgba: tuple[float, float, float, float] = (0.10, 0.25, 0.85, 1.0)
     centre_xy: tuple[float, float] = (0.45, 0.0)
     yaw_rad: float = 0.0
+    pitch_rad: float = 0.0        # about the grid's y axis; pi/2 hangs it in a vertical plane (test rigs)
     drop_height_m: float = 0.01   # above the table top, then it settles
     settle_s: float = 1.0
+
+
+def grid_triangles(n: int) -> np.ndarray:
+    """(F, 3) node indices of the grid's triangles: two per square, squares row by row."""
+    a = np.array([j * n + i for j in range(n - 1) for i in range(n - 1)])
+    pairs = np.stack([np.column_stack([a, a + 1, a + n + 1]), np.column_stack([a, a + n + 1, a + n])], axis=1)
+    return pairs.reshape(-1, 3)
 
 
 def grid_mesh_path(config: TowelConfig) -> str:
@@ -44,15 +52,11 @@ def grid_mesh_path(config: TowelConfig) -> str:
         return str(path)
     xs = np.linspace(-size / 2, size / 2, n)
     vertices = np.array([[x, y, 0.0] for y in xs for x in xs])
-    faces = []
-    for j in range(n - 1):
-        for i in range(n - 1):
-            a = j * n + i
-            faces += [[a, a + 1, a + n + 1], [a, a + n + 1, a + n]]
+    faces = grid_triangles(n)
     GENERATED.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=GENERATED, suffix=".obj")
     os.close(fd)
-    trimesh.Trimesh(vertices, np.array(faces), process=False).export(tmp)
+    trimesh.Trimesh(vertices, faces, process=False).export(tmp)
     os.replace(tmp, path)  # parallel workers may write the same file at once
     return str(path)
 
@@ -61,7 +65,7 @@ class Towel:
     def __init__(self, cid: int, config: TowelConfig, table_top_z: float):
         self.cid, self.config = cid, config
         c = config
-        orientation = p.getQuaternionFromEuler([0, 0, c.yaw_rad])
+        orientation = p.getQuaternionFromEuler([0, c.pitch_rad, c.yaw_rad])
         self.body = p.loadSoftBody(
             grid_mesh_path(c), basePosition=[c.centre_xy[0], c.centre_xy[1], table_top_z + c.drop_height_m],
             baseOrientation=orientation, scale=1.0, mass=c.mass_kg, useNeoHookean=0, useBendingSprings=1,
@@ -71,6 +75,7 @@ class Towel:
         p.changeVisualShape(self.body, -1, rgbaColor=list(c.rgba), flags=p.VISUAL_SHAPE_DOUBLE_SIDED,
                             physicsClientId=cid)
         self.n = c.nodes_per_side
+        self.triangles = grid_triangles(self.n)  # the simulation mesh keeps the OBJ's vertex order
 
     def node_positions(self) -> np.ndarray:
         _, positions = p.getMeshData(self.body, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=self.cid)

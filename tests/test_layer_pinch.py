@@ -1,0 +1,146 @@
+"""The layer pinch (app/gripper/layer_pinch.py) on a bench rig: grippers on fixed
+stands, pointing down, and a towel hanging in a vertical plane, clipped by its top
+row to the world until the clip is let go. Each test is a physical claim."""
+import numpy as np
+import pybullet as p
+import pytest
+
+from app.experiments.common import STAND_POSE
+from app.gripper.layer_pinch import LayerPinch
+from app.gripper.modes import AbAd, Open
+from app.gripper.stand import mount_on_stands
+from app.sim.towel import Towel, TowelConfig
+from app.sim.world import World
+from app.spatial import Pose
+
+OPEN = AbAd(root_flexion_deg=5, tip_deg=-5)     # distal pads parallel, ~34 mm apart
+CLOSE = AbAd(root_flexion_deg=60, tip_deg=-5)   # pads meet near the tips
+
+
+class Rig:
+    def __init__(self, stands_y=(0.0,), towel_offset_y=0.0):
+        self.world = World()
+        cid = self.world.cid
+        poses = {f"g{i}": Pose((0.0, y, STAND_POSE.position[2]), STAND_POSE.orientation)
+                 for i, y in enumerate(stands_y)}
+        self.grippers = mount_on_stands(self.world, poses, rng=np.random.default_rng(0))
+        self.command(OPEN)
+        self.world.run_for(0.8)
+        faces = next(iter(self.grippers.values())).distal_pad_faces()
+        mid = (faces["a"].centre + faces["b"].centre) / 2
+        config = TowelConfig(pitch_rad=np.pi / 2, centre_xy=(mid[0], towel_offset_y), drop_height_m=0.0)
+        self.towel = Towel(cid, config, mid[2] + 0.03 - config.size_m / 2)  # top edge 3 cm above the pads
+        nodes = self.towel.node_positions()
+        top = np.where(nodes[:, 2] > nodes[:, 2].max() - 1e-4)[0]
+        self.clips = [p.createSoftBodyAnchor(self.towel.body, int(i), -1, -1, physicsClientId=cid) for i in top]
+        self.top_z = float(nodes[:, 2].max())
+        floor = p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=[1, 1, 0.01], physicsClientId=cid),
+                                  -1, [0, 0, -0.5], physicsClientId=cid)
+        self.pinch = LayerPinch(self.towel, self.grippers, floor)
+        self.world.add_period_hook(self.pinch.update)
+        self.world.run_for(0.3)
+
+    def command(self, command, names=None):
+        for name in names or self.grippers:
+            self.grippers[name].command(command)
+
+    def unclip(self):
+        for clip in self.clips:
+            p.removeConstraint(clip, physicsClientId=self.world.cid)
+
+    def pinch_and_unclip(self, names=None):
+        """Close on the hanging towel, let the clip go, let it hang from the pads."""
+        self.command(CLOSE, names)
+        self.world.run_for(1.0)
+        self.unclip()
+        self.world.run_for(0.5)
+
+    def top_drop_m(self) -> float:
+        return self.top_z - float(self.towel.node_positions()[:, 2].max())
+
+    def close(self):
+        self.world.close()
+
+
+@pytest.fixture
+def rig():
+    made = []
+
+    def make(**kwargs):
+        made.append(Rig(**kwargs))
+        return made[-1]
+    yield make
+    for r in made:
+        r.close()
+
+
+def test_a_towel_layer_between_closing_pads_is_pinched_and_held(rig):
+    r = rig()
+    r.command(CLOSE)
+    r.world.run_for(1.0)
+    pinch = r.pinch.pinches["g0"]
+    assert pinch is not None and r.pinch.holding("g0")
+    assert r.pinch.rule.min_layer_m <= pinch.thickness_m <= r.pinch.rule.max_layer_m  # the layer keeps the pads apart
+    assert r.pinch.friction_limit_n("g0") > 0.06 * 9.81                              # squeeze from the contacts
+    r.unclip()
+    r.world.run_for(1.5)
+    assert r.pinch.holding("g0") and r.top_drop_m() < 0.02
+
+
+def test_open_fingers_hold_nothing(rig):
+    r = rig()
+    r.world.run_for(1.0)
+    assert r.pinch.pinches["g0"] is None
+    r.unclip()
+    r.world.run_for(0.6)
+    assert r.top_drop_m() > 0.3  # fell: nothing between the pads held it
+
+
+def test_fingers_closed_beside_the_towel_hold_nothing(rig):
+    r = rig(towel_offset_y=0.2)  # the towel hangs 5 cm beside the pads' footprint
+    r.command(CLOSE)
+    r.world.run_for(1.0)
+    assert r.pinch.pinches["g0"] is None
+
+
+def test_opening_the_fingers_lets_the_towel_go(rig):
+    r = rig()
+    r.pinch_and_unclip()
+    assert r.pinch.holding("g0")
+    r.command(Open())
+    r.world.run_for(0.6)
+    assert r.pinch.pinches["g0"] is None and r.top_drop_m() > 0.1
+
+
+def test_a_load_beyond_the_friction_limit_slips_out(rig):
+    r = rig()
+    r.pinch_and_unclip()
+    limit = r.pinch.friction_limit_n("g0")
+    cid = r.world.cid
+    nodes = r.towel.node_positions()
+    bottom = np.argsort(nodes[:, 2])[:2]
+    load_kg = 3 * limit / 9.81
+    load = p.createMultiBody(load_kg, p.createCollisionShape(p.GEOM_SPHERE, radius=0.01, physicsClientId=cid), -1,
+                             nodes[bottom].mean(axis=0).tolist(), physicsClientId=cid)
+    p.setCollisionFilterGroupMask(load, -1, 0, 0, physicsClientId=cid)
+    for i in bottom:
+        p.createSoftBodyAnchor(r.towel.body, int(i), load, -1, physicsClientId=cid)
+    r.world.run_for(2.0)
+    assert r.pinch.pinches["g0"] is None  # slid out of the pads and let go
+    assert r.top_drop_m() > 0.05
+
+
+@pytest.mark.xfail(strict=True, reason="issue 10: two carriers flicker (released and re-formed while the "
+                   "fingers settle: the carrier is pushed off pad a's face by > 1 mm); see the issue's notes")
+def test_one_gripper_letting_go_leaves_the_other_holding(rig):
+    r = rig(stands_y=(-0.08, 0.08))
+    r.command(CLOSE)
+    r.world.run_for(1.0)
+    assert r.pinch.holding("g0") and r.pinch.holding("g1")
+    assert not set(r.pinch.held_nodes["g0"]) & set(r.pinch.held_nodes["g1"])
+    r.unclip()
+    r.world.run_for(0.5)
+    r.command(Open(), ["g0"])
+    r.world.run_for(1.0)
+    assert r.pinch.pinches["g0"] is None
+    assert r.pinch.holding("g1") and r.top_drop_m() < 0.05
