@@ -20,7 +20,9 @@ import py_trees
 from py_trees.common import ParallelPolicy
 
 from app.behaviours import DetectTowel, MoveBothArms, MoveBothLinear, SetGripperMode, WaitSim
-from app.behaviours.pinch import PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, pinch_point, pinch_pose
+from app.behaviours.gripper_commands import RampAbAd
+from app.behaviours.pinch import (PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, PINCH_SETTLE_S, PINCH_SQUEEZE,
+                                 pinch_point, pinch_pose)
 from app.gripper.modes import Holding
 from app.sim.camera import CameraConfig
 from app.sim.contact_monitor import ContactMonitor
@@ -51,13 +53,19 @@ class PickTowel(Task):
         Condition("poke_depth_mm", 25.0, 20.0, 30.0, "mm", doc="nominal target below the detected surface"),
         Condition("camera_noise_mm", 11.0, 0.0, 20.0, "mm", doc="depth noise (Azure Kinect ~11 mm)"),
         Condition("lateral_compliance", True, doc="off: the lateral DOF is pinned by a limiter"),
+        Condition("towel_mass_kg", 0.06, 0.03, 5.0, "kg", doc="towel mass; its springs stiffen in proportion, "
+                  "so it stretches as the default does"),
     )
     time_limit_s = 30.0
 
     def scene_config(self, c):
-        towel = TowelConfig(centre_xy=(c["towel_x"], c["towel_y"]), yaw_rad=np.radians(c["towel_yaw_deg"]))
+        default = TowelConfig()
+        scale = c["towel_mass_kg"] / default.mass_kg
+        towel = TowelConfig(centre_xy=(c["towel_x"], c["towel_y"]), yaw_rad=np.radians(c["towel_yaw_deg"]),
+                            mass_kg=c["towel_mass_kg"], spring_stiffness=default.spring_stiffness * scale,
+                            spring_damping=default.spring_damping * scale)
         camera = CameraConfig(depth_noise_std_m=c["camera_noise_mm"] / 1000)
-        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera)
+        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera, pinch="layer")
 
     def setup(self, ctx):
         scene = ctx.scene
@@ -107,8 +115,9 @@ class PickTowel(Task):
             MoveBothArms("pre-poke", scene, {s: (lambda s=s: pre_poke(s)) for s in SIDES}, frame="tcp"),
             MoveBothLinear("poke", scene, {s: (lambda s=s: poke_offset(s)) for s in SIDES}, may_touch=("table",),
                            speed_scale=POKE_SPEED),
-            both("pinch", lambda s: SetGripperMode(f"pinch {s}", scene.grippers[s], PINCH_CLOSED)),
-            WaitSim("fingers close", scene.world, PINCH_CLOSE_S),
+            both("pinch", lambda s: RampAbAd(f"pinch {s}", scene.grippers[s], PINCH_OPEN, PINCH_CLOSED, PINCH_CLOSE_S)),
+            both("squeeze", lambda s: SetGripperMode(f"squeeze {s}", scene.grippers[s], PINCH_SQUEEZE)),
+            WaitSim("fingers close", scene.world, PINCH_SETTLE_S),
             both("hold", lambda s: SetGripperMode(f"hold {s}", scene.grippers[s], Holding())),
             MoveBothLinear("lift", scene, {"left": (0.0, LIFT_SPREAD_M, LIFT_M), "right": (0.0, -LIFT_SPREAD_M, LIFT_M)},
                            may_touch=("table",), speed_scale=0.15),
@@ -121,10 +130,15 @@ class PickTowel(Task):
         lift = float(nodes[:, 2].min() - scene.table_top_z)
         metrics = {"lift_height_m": lift}
         held = {}
+        grasp = scene.towel_grasp
         for side in SIDES:
             near = np.linalg.norm(nodes - pinch_point(scene.grippers[side]), axis=1) < HELD_RADIUS_M
-            held[side] = bool(near.any()) and len(scene.towel_grasp.anchors[side]) > 0
-            metrics[f"attached_nodes_{side}"] = float(len(scene.towel_grasp.anchors[side]))
+            held[side] = bool(near.any()) and grasp.holding(side)
+            pinch = grasp.pinches[side]
+            metrics[f"attached_nodes_{side}"] = float(len(grasp.held_nodes[side]))
+            metrics[f"friction_limit_{side}_n"] = grasp.friction_limit_n(side)
+            metrics[f"layer_{side}_mm"] = 1000 * pinch.thickness_m if pinch else 0.0
+            metrics[f"slipped_{side}_mm"] = 1000 * pinch.slipped_m if pinch else 0.0
             metrics[f"peak_table_force_{side}_n"] = self.monitors[side].peak_n
         metrics["peak_table_force_n"] = max(m.peak_n for m in self.monitors.values())
         metrics["palm_touched_table"] = float(self.palm_on_table)

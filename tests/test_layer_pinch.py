@@ -130,8 +130,6 @@ def test_a_load_beyond_the_friction_limit_slips_out(rig):
     assert r.top_drop_m() > 0.05
 
 
-@pytest.mark.xfail(strict=True, reason="issue 10: two carriers flicker (released and re-formed while the "
-                   "fingers settle: the carrier is pushed off pad a's face by > 1 mm); see the issue's notes")
 def test_one_gripper_letting_go_leaves_the_other_holding(rig):
     r = rig(stands_y=(-0.08, 0.08))
     r.command(CLOSE)

@@ -6,11 +6,17 @@ import numpy as np
 from app.gripper.modes import AbAd
 from app.spatial import Pose, matrix_to_quat
 
-# Ab/Ad postures: open in the pinch configuration (fingertips ~5 cm apart, tips bent
-# in), then closed past each other so the pads meet on whatever lies between them.
-PINCH_OPEN = AbAd(root_flexion_deg=-5.0, lateral_deg=0.0, tip_deg=25.0)
-PINCH_CLOSED = AbAd(root_flexion_deg=60.0, lateral_deg=0.0, tip_deg=90.0)  # full Ab/Ad squeeze
-PINCH_CLOSE_S = 0.6  # the fingers need this long to slide together over the towel
+# Ab/Ad postures. The distal pads face each other only while root + tip ~ 0; with the
+# tip's -5 deg limit they meet near the fingertips at root ~13.5 deg, 17 deg apart.
+# Open: fingertips ~6 cm apart. The close is ramped (`RampAbAd`) towards a posture
+# past contact, so the tips drag the cloth into a fold between the pads instead of
+# snapping shut over it (one step closes them in two control periods and catches
+# nothing); then the root bellows squeeze the layer.
+PINCH_OPEN = AbAd(root_flexion_deg=-5.0, lateral_deg=0.0, tip_deg=5.0)
+PINCH_CLOSED = AbAd(root_flexion_deg=40.0, lateral_deg=0.0, tip_deg=-5.0)
+PINCH_SQUEEZE = AbAd(root_flexion_deg=60.0, lateral_deg=0.0, tip_deg=-5.0)
+PINCH_CLOSE_S = 1.0
+PINCH_SETTLE_S = 0.3
 
 
 def pinch_pose(point, inward_xy, approach_angle_deg: float, height_m: float) -> Pose:
