@@ -18,7 +18,7 @@ CLOSE = AbAd(root_flexion_deg=60, tip_deg=-5)   # pads meet near the tips
 
 
 class Rig:
-    def __init__(self, stands_y=(0.0,), towel_offset_y=0.0):
+    def __init__(self, stands_y=(0.0,), towel_offset_y=0.0, towel_mass_kg=TowelConfig().mass_kg):
         self.world = World()
         cid = self.world.cid
         poses = {f"g{i}": Pose((0.0, y, STAND_POSE.position[2]), STAND_POSE.orientation)
@@ -28,7 +28,10 @@ class Rig:
         self.world.run_for(0.8)
         faces = next(iter(self.grippers.values())).distal_pad_faces()
         mid = (faces["a"].centre + faces["b"].centre) / 2
-        config = TowelConfig(pitch_rad=np.pi / 2, centre_xy=(mid[0], towel_offset_y), drop_height_m=0.0)
+        scale = towel_mass_kg / TowelConfig().mass_kg  # stiffer in proportion: it stretches as the default does
+        config = TowelConfig(pitch_rad=np.pi / 2, centre_xy=(mid[0], towel_offset_y), drop_height_m=0.0,
+                             mass_kg=towel_mass_kg, spring_stiffness=TowelConfig().spring_stiffness * scale,
+                             spring_damping=TowelConfig().spring_damping * scale)
         self.towel = Towel(cid, config, mid[2] + 0.03 - config.size_m / 2)  # top edge 3 cm above the pads
         nodes = self.towel.node_positions()
         top = np.where(nodes[:, 2] > nodes[:, 2].max() - 1e-4)[0]
@@ -54,6 +57,37 @@ class Rig:
         self.world.run_for(1.0)
         self.unclip()
         self.world.run_for(0.5)
+
+    def hang_load(self, kg: float) -> int:
+        """A weight (no collisions) hung from the towel's two lowest nodes."""
+        cid = self.world.cid
+        nodes = self.towel.node_positions()
+        bottom = np.argsort(nodes[:, 2])[:2]
+        load = p.createMultiBody(kg, p.createCollisionShape(p.GEOM_SPHERE, radius=0.01, physicsClientId=cid), -1,
+                                 nodes[bottom].mean(axis=0).tolist(), physicsClientId=cid)
+        p.setCollisionFilterGroupMask(load, -1, 0, 0, physicsClientId=cid)
+        p.changeDynamics(load, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=cid)
+        for i in bottom:
+            p.createSoftBodyAnchor(self.towel.body, int(i), load, -1, physicsClientId=cid)
+        return load
+
+    def slip_load_n(self, step_kg=0.02, dwell_s=0.3, slide_m=0.003):
+        """Raise a hanging weight step by step until the held towel slides more than
+        `slide_m` along the pads in one step: (the total hanging weight then, N; the
+        friction limit the pinch reported just before that step)."""
+        load, kg = self.hang_load(0.02), 0.02
+        self.world.run_for(dwell_s)
+        while kg < 3.0:
+            pinch = self.pinch.pinches["g0"]
+            if pinch is None:
+                break
+            limit, slipped = self.pinch.friction_limit_n("g0"), pinch.slipped_m
+            kg += step_kg
+            p.changeDynamics(load, -1, mass=kg, physicsClientId=self.world.cid)
+            self.world.run_for(dwell_s)
+            if self.pinch.pinches["g0"] is None or pinch.slipped_m - slipped > slide_m:
+                break
+        return (kg + self.towel.config.mass_kg) * 9.81, limit
 
     def top_drop_m(self) -> float:
         return self.top_z - float(self.towel.node_positions()[:, 2].max())
@@ -112,22 +146,30 @@ def test_opening_the_fingers_lets_the_towel_go(rig):
     assert r.pinch.pinches["g0"] is None and r.top_drop_m() > 0.1
 
 
-def test_a_load_beyond_the_friction_limit_slips_out(rig):
-    r = rig()
-    r.pinch_and_unclip()
-    limit = r.pinch.friction_limit_n("g0")
-    cid = r.world.cid
-    nodes = r.towel.node_positions()
-    bottom = np.argsort(nodes[:, 2])[:2]
-    load_kg = 3 * limit / 9.81
-    load = p.createMultiBody(load_kg, p.createCollisionShape(p.GEOM_SPHERE, radius=0.01, physicsClientId=cid), -1,
-                             nodes[bottom].mean(axis=0).tolist(), physicsClientId=cid)
-    p.setCollisionFilterGroupMask(load, -1, 0, 0, physicsClientId=cid)
-    for i in bottom:
-        p.createSoftBodyAnchor(r.towel.body, int(i), load, -1, physicsClientId=cid)
+def test_the_pinch_slips_at_friction_times_squeeze_and_a_weaker_squeeze_slips_sooner(rig):
+    strong = rig()
+    strong.pinch_and_unclip()
+    strong_slip, strong_limit = strong.slip_load_n()
+    # measured: slips at 6.3-6.7 N against a 5.3-5.6 N limit (the towel's own soft
+    # contact with the pads adds a little friction the limit does not count)
+    assert strong_slip == pytest.approx(strong_limit, rel=0.25)
+    weak = rig()
+    weak.command(AbAd(root_flexion_deg=30, tip_deg=-5))
+    weak.world.run_for(1.0)
+    weak.unclip()
+    weak.world.run_for(0.5)
+    weak_slip, weak_limit = weak.slip_load_n()
+    assert weak_limit < 0.7 * strong_limit and weak_slip < 0.7 * strong_slip
+
+
+def test_a_towel_heavier_than_the_friction_limit_slips_through_the_pads(rig):
+    r = rig(towel_mass_kg=2.0)  # 19.6 N; the pinch holds about 10 N
+    r.command(CLOSE)
+    r.world.run_for(1.0)
+    assert r.pinch.friction_limit_n("g0") < 2.0 * 9.81
+    r.unclip()
     r.world.run_for(2.0)
-    assert r.pinch.pinches["g0"] is None  # slid out of the pads and let go
-    assert r.top_drop_m() > 0.05
+    assert r.pinch.pinches["g0"] is None and r.top_drop_m() > 0.3
 
 
 def test_one_gripper_letting_go_leaves_the_other_holding(rig):

@@ -72,3 +72,56 @@ def test_lateral_compliance_keeps_the_table_force_down():
     compliant = run_trial(PICK, seed=1)
     rigid = run_trial(PICK, seed=1, overrides={"lateral_compliance": False})
     assert rigid.metrics["peak_table_force_n"] > compliant.metrics["peak_table_force_n"]
+
+
+# --- the pinch decides, not a rule: grippers that should lift nothing lift nothing ---
+
+def press_and_lift(point, inward, close_before: bool, close_at_bottom: bool, press_m=0.025):
+    """The left gripper over `point` (fingers closing along `inward`, inclined 45 deg
+    as in the pick), straight down to `press_m` below the towel's surface, optionally
+    closing there, then up 20 cm: the towel's highest node above the table after."""
+    import py_trees
+    from app.behaviours import MoveArmToPose, MoveLinear, RampAbAd, SetGripperMode, WaitSim
+    from app.behaviours.pinch import PINCH_CLOSED, PINCH_CLOSE_S, PINCH_OPEN, PINCH_SQUEEZE, pinch_pose
+    from app.gripper.modes import Holding
+    from conftest import tick
+    world = World()
+    config = dataclasses.replace(SceneConfig(), towel=TowelConfig(), pinch="layer")
+    scene = build_scene(world, config, rng=np.random.default_rng(1))
+    gripper, surface = scene.grippers["left"], scene.table_top_z + 0.005
+    steps = [SetGripperMode("posture", gripper, PINCH_SQUEEZE if close_before else PINCH_OPEN),
+             MoveArmToPose("above", scene, "left", pinch_pose((*point, surface), inward, 45.0, 0.06), frame="tcp"),
+             MoveLinear("press", scene, "left", (0.0, 0.0, -0.06 - press_m), may_touch=("table",), speed_scale=0.08)]
+    if close_at_bottom:
+        steps += [RampAbAd("close", gripper, PINCH_OPEN, PINCH_CLOSED, PINCH_CLOSE_S),
+                  SetGripperMode("squeeze", gripper, PINCH_SQUEEZE), WaitSim("settle", world, 0.3)]
+    steps += [SetGripperMode("hold", gripper, Holding()),
+              MoveLinear("lift", scene, "left", (0.0, 0.0, 0.20), may_touch=("table",), speed_scale=0.15),
+              WaitSim("hang", world, 1.0)]
+    status = tick(world, py_trees.composites.Sequence("press and lift", memory=True, children=steps), seconds=20.0)
+    highest = float(scene.towel.node_positions()[:, 2].max() - scene.table_top_z)
+    world.close()
+    assert status.name == "SUCCESS"
+    return highest
+
+
+def test_fingers_closed_in_the_air_pressed_on_the_towel_lift_nothing():
+    assert press_and_lift((0.45, 0.0), (0.0, -1.0), close_before=True, close_at_bottom=False) < 0.02
+
+
+def test_open_fingers_that_never_close_lift_nothing():
+    assert press_and_lift((0.45, 0.11), (0.0, -1.0), close_before=False, close_at_bottom=False) < 0.02
+
+
+def test_fingers_closing_beside_the_towel_edge_lift_nothing():
+    assert press_and_lift((0.45, 0.19), (0.0, -1.0), close_before=False, close_at_bottom=True) < 0.02
+
+
+def test_the_same_close_at_the_towel_edge_lifts_it():
+    """The control for the three above: the same motion, closing 4 cm inside the edge."""
+    assert press_and_lift((0.45, 0.11), (0.0, -1.0), close_before=False, close_at_bottom=True) > 0.10
+
+
+def test_a_towel_too_heavy_for_the_pinch_is_not_lifted():
+    record = run_trial(PICK, seed=0, overrides={"towel_mass_kg": 5.0})
+    assert not record.success and record.metrics["lift_height_m"] < 0.01

@@ -130,6 +130,8 @@ class LayerPinch:
         self._pad_over_towel: dict[tuple, bool] = {}
         self.world = next(iter(grippers.values())).world
         self.world.add_step_hook(self._cancel_weights)
+        # (sim time, gripper, "formed" | "released", detail): what happened to each pinch
+        self.events: list[tuple[float, str, str, str]] = []
 
     # --- what the rest of the app reads ----------------------------------------------
     @property
@@ -177,12 +179,13 @@ class LayerPinch:
                 pinch.lost_periods += 1
                 p.changeConstraint(pinch.hold, maxForce=0.0, physicsClientId=gripper.world.cid)
                 if pinch.lost_periods >= self.rule.release_periods:
-                    self.release(name)
+                    self.release(name, "not squeezed or slid off the pad")
 
-    def release(self, name: str) -> None:
+    def release(self, name: str, why: str = "released") -> None:
         pinch = self.pinches[name]
         if pinch is None:
             return
+        self.events.append((self.world.sim_time, name, "released", f"{why}; slipped {1000 * pinch.slipped_m:.1f} mm"))
         cid = self.world.cid
         for anchor in pinch.anchors:  # anchors first: removing the body first crashes Bullet
             p.removeConstraint(anchor, physicsClientId=cid)
@@ -260,6 +263,7 @@ class LayerPinch:
         p.changeConstraint(hold, maxForce=0.0, erp=self.rule.hold_erp, physicsClientId=cid)  # no squeeze yet
         self.pinches[name] = Pinch(spacer, weld, patch, hold, anchors, chosen, thickness, vertices - centre,
                                    self._in_pad_frame(gripper, patch), formed_at_s=gripper.world.sim_time)
+        self.events.append((gripper.world.sim_time, name, "formed", f"layer {1000 * thickness:.1f} mm, nodes {chosen}"))
 
     def _body(self, gripper, mass: float, shape: int, position) -> int:
         cid = gripper.world.cid
