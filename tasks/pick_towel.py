@@ -23,6 +23,7 @@ from app.behaviours import DetectTowel, MoveBothArms, MoveBothLinear, SetGripper
 from app.behaviours.gripper_commands import RampAbAd
 from app.behaviours.pinch import (PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, PINCH_SETTLE_S, PINCH_SQUEEZE,
                                  pinch_point, pinch_pose)
+from app.gripper.layer_pinch import PinchRule
 from app.gripper.modes import Holding
 from app.sim.camera import CameraConfig
 from app.sim.contact_monitor import ContactMonitor
@@ -53,6 +54,8 @@ class PickTowel(Task):
         Condition("poke_depth_mm", 25.0, 20.0, 30.0, "mm", doc="nominal target below the detected surface"),
         Condition("camera_noise_mm", 11.0, 0.0, 20.0, "mm", doc="depth noise (Azure Kinect ~11 mm)"),
         Condition("lateral_compliance", True, doc="off: the lateral DOF is pinned by a limiter"),
+        Condition("pad_friction_swap", True, doc="a pad pressed through the towel onto the table takes the "
+                  "towel's friction (see app/gripper/layer_pinch.py); off: the pad's own"),
         Condition("towel_mass_kg", 0.06, 0.03, 5.0, "kg", doc="towel mass; its springs stiffen in proportion, "
                   "so it stretches as the default does"),
     )
@@ -65,7 +68,8 @@ class PickTowel(Task):
                             mass_kg=c["towel_mass_kg"], spring_stiffness=default.spring_stiffness * scale,
                             spring_damping=default.spring_damping * scale)
         camera = CameraConfig(depth_noise_std_m=c["camera_noise_mm"] / 1000)
-        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera, pinch="layer")
+        rule = PinchRule(pad_friction_through_towel=c["pad_friction_swap"])
+        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera, pinch_rule=rule)
 
     def setup(self, ctx):
         scene = ctx.scene

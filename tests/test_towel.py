@@ -86,7 +86,7 @@ def press_and_lift(point, inward, close_before: bool, close_at_bottom: bool, pre
     from app.gripper.modes import Holding
     from conftest import tick
     world = World()
-    config = dataclasses.replace(SceneConfig(), towel=TowelConfig(), pinch="layer")
+    config = dataclasses.replace(SceneConfig(), towel=TowelConfig())
     scene = build_scene(world, config, rng=np.random.default_rng(1))
     gripper, surface = scene.grippers["left"], scene.table_top_z + 0.005
     steps = [SetGripperMode("posture", gripper, PINCH_SQUEEZE if close_before else PINCH_OPEN),

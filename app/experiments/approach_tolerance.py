@@ -49,6 +49,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--workers", type=_count, default=os.cpu_count() or 1, help="worker processes")
     parser.add_argument("--compliance", choices=("both", "on", "off"), default="both",
                         help="run with lateral compliance on, off, or both (default)")
+    parser.add_argument("--friction-swap", choices=("on", "off"), default="on",
+                        help="pads pressed through the towel take its friction (on, the task's default) or keep their own")
 
 
 def run(args=None) -> dict:
@@ -59,11 +61,13 @@ def run(args=None) -> dict:
     for a in angles:
         if not 0.0 <= a <= 60.0:
             raise ValueError(f"approach angle {a:g} is outside 0-60 deg")
-    jobs = [(seed, {"approach_angle_deg": a, "vertical_error_mm": e, "lateral_compliance": on})
+    swap = getattr(args, "friction_swap", "on") == "on"
+    jobs = [(seed, {"approach_angle_deg": a, "vertical_error_mm": e, "lateral_compliance": on,
+                    "pad_friction_swap": swap})
             for on in modes for a in angles for e in errors for seed in seeds]
     records = run_jobs(TaskRef("pick_towel"), "pick_towel", jobs, getattr(args, "workers", os.cpu_count() or 1),
                        progress=True)
-    result = {"paper": PAPER, "seeds": len(seeds), "errors_mm": list(errors)}
+    result = {"paper": PAPER, "seeds": len(seeds), "errors_mm": list(errors), "pad_friction_swap": swap}
     for on in modes:
         mine = [r for r in records if r.conditions.get("lateral_compliance") == on]
         table = {}
@@ -93,7 +97,8 @@ def _max_tolerated(by_error: dict[str, float]) -> float | None:
 
 
 def report(result: dict) -> str:
-    lines = [f"{result['seeds']} seed(s) per cell; max tolerated vertical error (mm) per approach angle"]
+    lines = [f"{result['seeds']} seed(s) per cell, pad friction swap {'on' if result.get('pad_friction_swap', True) else 'off'}; "
+             "max tolerated vertical error (mm) per approach angle"]
     header = "angle (deg)   compliant   rigid    median table force compliant / rigid (N)"
     lines.append(header)
     compliant = result.get("angles", {})

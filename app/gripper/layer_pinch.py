@@ -25,8 +25,9 @@ and the physics engine supplies the forces:
    grips on both faces), towel-on-silicone friction being the product of the two
    coefficients as in PyBullet. Pulled harder, the patch slides with the towel; the
    pivot then moves to where the patch is, so a slip is kept; when the patch leaves
-   pad a's footprint, or pad b stops pressing on the spacer (`squeeze_gap_m`), for
-   `release_periods` periods, the pinch is let go. The patch's and spacer's weights
+   pad a's footprint, or pad b stops pressing on the spacer (further than
+   `squeeze_gap_m`, or less than `min_squeeze_n`), for `release_periods` periods,
+   the pinch is let go. The patch's and spacer's weights
    are cancelled each step: they stand for towel that the nodes already weigh.
 4. Per gripper. A gripper anchors only nodes no other gripper holds: PyBullet's
    removeConstraint on an anchor drops every anchor on that node, so a release never
@@ -54,7 +55,6 @@ import numpy as np
 import pybullet as p
 
 from app.gripper.params import FINGERS
-from app.gripper.towel_grasp import pad_friction_through_towel
 from app.spatial import quat_to_matrix
 
 
@@ -73,7 +73,9 @@ class PinchRule:
     max_anchored_nodes: int = 2     # a short hinge line, not a rigid patch of cloth
     release_periods: int = 2        # control periods not squeezed before the towel is let go
     squeeze_gap_m: float = 0.001    # pad b this far from the spacer no longer presses on it
-    squeeze_smoothing_s: float = 0.02  # contact forces flicker from step to step
+    min_squeeze_n: float = 0.1      # ... nor does it below this (smoothed) contact force
+    squeeze_grace_s: float = 0.3
+    squeeze_smoothing_s: float = 0.02  # over the periods' mean contact forces
     slip_step_m: float = 0.002      # a patch this far from its pivot has slipped
     pad_friction_through_towel: bool = True
 
@@ -96,6 +98,8 @@ class Pinch:
     lost_periods: int = 0
     formed_at_s: float = 0.0
     slipped_m: float = 0.0          # how far the patch has slid along the pads in total
+    squeeze_sum_n: float = 0.0      # summed over this control period's physics steps
+    squeeze_steps: int = 0
 
 
 def ray_triangle_hits(origins, direction, max_t, vertices, triangles) -> np.ndarray:
@@ -129,7 +133,7 @@ class LayerPinch:
         self.pinches: dict[str, Pinch | None] = {name: None for name in grippers}
         self._pad_over_towel: dict[tuple, bool] = {}
         self.world = next(iter(grippers.values())).world
-        self.world.add_step_hook(self._cancel_weights)
+        self.world.add_step_hook(self._each_step)
         # (sim time, gripper, "formed" | "released", detail): what happened to each pinch
         self.events: list[tuple[float, str, str, str]] = []
 
@@ -139,9 +143,11 @@ class LayerPinch:
         return {name: (pinch.nodes if pinch else []) for name, pinch in self.pinches.items()}
 
     def holding(self, name: str) -> bool:
-        """A pinch exists, pad b presses on its spacer and the patch is on pad a."""
+        """A pinch exists, pad b presses on its spacer (in contact, with at least
+        `min_squeeze_n`) and the patch, with the towel, is still on pad a."""
         pinch = self.pinches[name]
-        return pinch is not None and self._squeezed(self.grippers[name], pinch)
+        return (pinch is not None and pinch.normal_n >= self.rule.min_squeeze_n
+                and self._squeezed(self.grippers[name], pinch))
 
     def squeeze_n(self, name: str) -> float:
         """Pad b's contact normal force on the spacer now (N); 0 without a pinch."""
@@ -172,14 +178,17 @@ class LayerPinch:
             pinch = self.pinches[name]
             if pinch is None:
                 self._try_to_pinch(name, gripper, nodes)
-            elif self._squeezed(gripper, pinch):
+                continue
+            self._limit_hold(name, gripper, pinch)
+            # Just formed, the spacer sits 0.2 mm clear of pad b: the fingers get
+            # `squeeze_grace_s` to close on it before a missing squeeze counts.
+            young = gripper.world.sim_time - pinch.formed_at_s < self.rule.squeeze_grace_s
+            if self.holding(name) or (young and self._squeezed(gripper, pinch)):
                 pinch.lost_periods = 0
-                self._limit_hold(name, gripper, pinch)
-            else:
-                pinch.lost_periods += 1
-                p.changeConstraint(pinch.hold, maxForce=0.0, physicsClientId=gripper.world.cid)
-                if pinch.lost_periods >= self.rule.release_periods:
-                    self.release(name, "not squeezed or slid off the pad")
+                continue
+            pinch.lost_periods += 1
+            if pinch.lost_periods >= self.rule.release_periods:
+                self.release(name, "not squeezed or slid off the pad")
 
     def release(self, name: str, why: str = "released") -> None:
         pinch = self.pinches[name]
@@ -291,7 +300,8 @@ class LayerPinch:
     # --- holding ----------------------------------------------------------------------
     def _limit_hold(self, name, gripper, pinch: Pinch) -> None:
         """Coulomb's law on the hold: at most friction x squeeze, and a slip is kept."""
-        squeeze = self.squeeze_n(name)
+        squeeze = pinch.squeeze_sum_n / pinch.squeeze_steps if pinch.squeeze_steps else self.squeeze_n(name)
+        pinch.squeeze_sum_n, pinch.squeeze_steps = 0.0, 0
         if pinch.normal_n < 0:
             pinch.normal_n = squeeze
         alpha = 1.0 - math.exp(-gripper.world.config.control_dt / self.rule.squeeze_smoothing_s)
@@ -323,16 +333,39 @@ class LayerPinch:
         inv_pos, inv_orn = p.invertTransform(s[4], s[5])
         return np.array(p.multiplyTransforms(inv_pos, inv_orn, position, [0, 0, 0, 1])[0])
 
-    def _cancel_weights(self) -> None:
+    def _each_step(self) -> None:
+        """Cancel the stand-ins' weights; sum the squeeze over the period's steps (one
+        sample per period would flicker: the contact is sometimes empty for a step)."""
         cid, g = self.world.cid, self.world.config.gravity
-        for pinch in self.pinches.values():
-            if pinch is not None:
-                for body, mass in ((pinch.spacer, self.rule.spacer_mass_kg), (pinch.patch, self.rule.patch_mass_kg)):
-                    position = p.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
-                    p.applyExternalForce(body, -1, [0, 0, -mass * g], position, p.WORLD_FRAME, physicsClientId=cid)
+        for name, pinch in self.pinches.items():
+            if pinch is None:
+                continue
+            for body, mass in ((pinch.spacer, self.rule.spacer_mass_kg), (pinch.patch, self.rule.patch_mass_kg)):
+                position = p.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
+                p.applyExternalForce(body, -1, [0, 0, -mass * g], position, p.WORLD_FRAME, physicsClientId=cid)
+            pinch.squeeze_sum_n += self.squeeze_n(name)
+            pinch.squeeze_steps += 1
 
     @staticmethod
     def _touching_fingers(gripper, body: int) -> set[str]:
         finger_of = {link: f for f in FINGERS for link in (gripper.distal_links[f], gripper.pad_links[f][1])}
         return {finger_of[c[4]] for c in p.getContactPoints(body, gripper.body, physicsClientId=gripper.world.cid)
                 if c[4] in finger_of}
+
+
+def pad_friction_through_towel(gripper, towel, table: int, nodes: np.ndarray, state: dict) -> None:
+    """While a pad's table contacts lie under the towel, the pad takes the towel's
+    friction coefficient, and its own again elsewhere (`state` remembers which)."""
+    cid = gripper.world.cid
+    spacing = towel.config.size_m / (towel.n - 1)
+    for f in FINGERS:
+        for link in gripper.pad_links[f] + (gripper.distal_links[f],):
+            points = [c[5] for c in p.getContactPoints(gripper.body, table, link, -1, physicsClientId=cid)]
+            over = bool(points) and bool(np.min(np.linalg.norm(
+                nodes[:, None, :2] - np.array(points)[None, :, :2], axis=2)) < spacing)
+            key = (gripper.body, link)
+            if state.get(key, False) != over:
+                own = gripper.params.pad_friction if link in gripper.pad_links[f] else gripper.params.link_friction
+                p.changeDynamics(gripper.body, link, lateralFriction=towel.config.friction if over else own,
+                                 physicsClientId=cid)
+                state[key] = over

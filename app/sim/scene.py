@@ -18,16 +18,13 @@ from app.arm.spec import ArmSpec
 from app.gripper.bellow_visuals import BellowVisuals
 from app.gripper.gripper import Gripper
 from app.gripper.system import GripperSystem
-from app.gripper.layer_pinch import LayerPinch
-from app.gripper.towel_grasp import TowelGrasp
+from app.gripper.layer_pinch import LayerPinch, PinchRule
 from app.gripper.params import GripperParams
 from app.gripper.urdf import arm_with_gripper_urdf
 from app.sim.camera import CameraConfig, RGBDCamera
 from app.sim.towel import Towel, TowelConfig
 from app.sim.world import World
 from app.spatial import Pose, rpy_to_quat
-
-PINCH_MODELS = {"contact_rule": TowelGrasp, "layer": LayerPinch}
 
 # Flange pointing straight down (its z axis along world -z), x axis along world +x.
 FLANGE_DOWN = rpy_to_quat(np.pi, 0.0, 0.0)
@@ -68,10 +65,7 @@ class SceneConfig:
     gripper: GripperParams | None = GripperParams()
     show_bellows: bool = True  # the paper's five-sphere bellows, when someone watches (GUI, video)
     towel: TowelConfig | None = None  # a towel on the table, settled before the task starts
-    # The towel pinch model: "contact_rule" (app/gripper/towel_grasp.py, the tasks' own)
-    # or "layer" (app/gripper/layer_pinch.py: a friction-limited layer between the pads;
-    # work in progress, issue 10).
-    pinch: str = "contact_rule"
+    pinch_rule: PinchRule = PinchRule()  # the towel pinch's thresholds (app/gripper/layer_pinch.py)
     camera: CameraConfig = CameraConfig()
 
 
@@ -89,7 +83,7 @@ class Scene:
     bellows: list[BellowVisuals] = field(default_factory=list)
     planning: object = None  # planners.planning_scene.PlanningScene, built on first use
     towel: Towel | None = None
-    towel_grasp: TowelGrasp | LayerPinch | None = None  # the pinch model, part of the simulated physics
+    towel_grasp: LayerPinch | None = None  # the towel pinch, part of the simulated physics
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
     prop_names: dict[int, str] = field(default_factory=dict)   # body -> name used by planning (may_touch)
     # Small free bodies the planner ignores, as it does the towel (a cup's liquid), still watched.
@@ -185,9 +179,7 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
     if config.towel is not None:
         scene.towel = Towel(cid, config.towel, config.table.height_m)
         if grippers:
-            if config.pinch not in PINCH_MODELS:
-                raise ValueError(f"unknown pinch model '{config.pinch}' (known: {', '.join(PINCH_MODELS)})")
-            scene.towel_grasp = PINCH_MODELS[config.pinch](scene.towel, grippers, table)
+            scene.towel_grasp = LayerPinch(scene.towel, grippers, table, config.pinch_rule)
             world.add_period_hook(scene.towel_grasp.update)
         world.run_for(config.towel.settle_s)
         # Ground truth for perception: the edge midpoints where the towel came to rest.
