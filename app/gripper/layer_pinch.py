@@ -18,7 +18,7 @@ and the physics engine supplies the forces:
    spans, covering the face where the towel crosses, welded to pad a and colliding
    with finger b alone. The fingers squeeze it and stop at the layer; the squeeze
    (normal force) is the contact force Bullet computes between spacer and pad b from
-   the fingers' torque balance.
+   the fingers' torque balance, averaged over each control period's physics steps.
 3. The hold: the nearest towel nodes are anchored to a `patch` (a small body that
    collides with nothing), joined to pad a by a point-to-point constraint whose
    `maxForce` is set every control period to friction x squeeze x 2 (the layer
@@ -27,8 +27,8 @@ and the physics engine supplies the forces:
    pivot then moves to where the patch is, so a slip is kept; when the patch leaves
    pad a's footprint, or pad b stops pressing on the spacer (further than
    `squeeze_gap_m`, or less than `min_squeeze_n`), for `release_periods` periods,
-   the pinch is let go. The patch's and spacer's weights
-   are cancelled each step: they stand for towel that the nodes already weigh.
+   the pinch is let go. The patch's and spacer's weights are cancelled each step:
+   they stand for towel that the nodes already weigh.
 4. Per gripper. A gripper anchors only nodes no other gripper holds: PyBullet's
    removeConstraint on an anchor drops every anchor on that node, so a release never
    disturbs another gripper's hold.
@@ -159,10 +159,9 @@ class LayerPinch:
                          if c[4] in links))
 
     def friction_coefficient(self, name: str) -> float:
-        """Towel on silicone: PyBullet's rule for two bodies, the product of their coefficients."""
-        gripper = self.grippers[name]
-        pad = p.getDynamicsInfo(gripper.body, gripper.pad_links["a"][1], physicsClientId=gripper.world.cid)[1]
-        return self.towel.config.friction * pad
+        """Towel on silicone, by PyBullet's rule for two bodies: the product of their
+        coefficients (the silicone's own, whatever the friction swap gave the pad for the table)."""
+        return self.towel.config.friction * self.grippers[name].params.pad_friction
 
     def friction_limit_n(self, name: str) -> float:
         """The most this pinch holds now: friction x the smoothed squeeze, on both faces."""
