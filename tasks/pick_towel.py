@@ -1,15 +1,15 @@
 """pick_towel: both grippers poke-and-pinch the towel at its edge midpoints and lift it
 (paper §III-C/D, §IV-C-c, Fig. 4 and 13).
 
-Procedure: the head camera finds the two grasp points; both arms go to pre-poke
-poses above them with the grippers inclined by the approach angle; the fingers open
-in the pinch configuration (Ab/Ad); each arm moves straight down to `poke_depth_mm`
-below the detected surface plus `vertical_error_mm` (positive presses deeper), the
-lateral compliance letting the fingers give; the fingers close (Ab/Ad), the valves
-shut (Holding) and both arms lift together; the towel is held for a second.
+Procedure: the head camera finds the two grasp points; both grippers poke and pinch
+there (`app.behaviours.poke_pinch`: open in the pinch configuration, inclined by the
+approach angle, straight down to `poke_depth_mm` below the detected surface plus
+`vertical_error_mm`, the lateral compliance letting the fingers give; a slow Ab/Ad
+close, squeeze, Holding); both arms lift together; the towel is held for a second.
 
-Success, from simulator state: towel nodes inside both grippers' pinches, the
-lowest towel node at least 5 cm above the table after the hold, and no jam: the
+Success, from simulator state: both grippers hold a towel layer (the pinch model's
+`holding`: pad faces still pressing on it) with towel nodes at the pinch, the lowest
+towel node at least 5 cm above the table after the hold, and no jam: the
 gripper-table force never above TABLE_FORCE_LIMIT_N (the damage threshold) and the
 palm never on the table.
 """
@@ -17,14 +17,11 @@ import dataclasses
 
 import numpy as np
 import py_trees
-from py_trees.common import ParallelPolicy
 
-from app.behaviours import DetectTowel, MoveBothArms, MoveBothLinear, SetGripperMode, WaitSim
-from app.behaviours.gripper_commands import RampAbAd
-from app.behaviours.pinch import (PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, PINCH_SETTLE_S, PINCH_SQUEEZE,
-                                 pinch_point, pinch_pose)
+from app.behaviours import DetectTowel, MoveBothLinear, WaitSim
+from app.behaviours.pinch import pinch_point
+from app.behaviours.poke_pinch import poke_and_pinch
 from app.gripper.layer_pinch import PinchRule
-from app.gripper.modes import Holding
 from app.sim.camera import CameraConfig
 from app.sim.contact_monitor import ContactMonitor
 from app.sim.scene import SceneConfig
@@ -32,11 +29,9 @@ from app.sim.towel import TowelConfig
 from app.task_api import Condition, Task, Verdict
 
 SIDES = ("left", "right")
-PRE_POKE_HEIGHT_M = 0.06
 LIFT_M = 0.25                    # the towel hangs ~15 cm below two edge midpoints
 LIFT_SPREAD_M = 0.02             # each arm also moves this far outward: wrists clear, towel taut
 HOLD_S = 1.0
-POKE_SPEED = 0.08                # fraction of the arm's datasheet limits: a slow, careful press
 TABLE_FORCE_LIMIT_N = 40.0       # gripper-table contact force that would damage pads or table
 MIN_LIFT_M = 0.05
 HELD_RADIUS_M = 0.03             # a towel node this close to the pinch point (33 mm node spacing)
@@ -100,29 +95,10 @@ class PickTowel(Task):
             point, edge = d.grasp_points_world[side], d.edge_midpoints_world[side]
             return point, point[:2] - edge[:2]
 
-        def pre_poke(side):
-            point, inward = grasp(side)
-            return pinch_pose(point, inward, c["approach_angle_deg"], PRE_POKE_HEIGHT_M)
-
-        def poke_offset(side):
-            surface_z = grasp(side)[0][2]
-            target_z = surface_z - (c["poke_depth_mm"] + c["vertical_error_mm"]) / 1000
-            return (0.0, 0.0, target_z - scene.arms[side].tcp_pose().position[2])
-
-        def both(name, make):
-            return py_trees.composites.Parallel(name, policy=ParallelPolicy.SuccessOnAll(),
-                                                children=[make(side) for side in SIDES])
-
+        press_m = (c["poke_depth_mm"] + c["vertical_error_mm"]) / 1000
         return py_trees.composites.Sequence("pick towel", memory=True, children=[
             DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
-            both("open to pinch", lambda s: SetGripperMode(f"open {s}", scene.grippers[s], PINCH_OPEN)),
-            MoveBothArms("pre-poke", scene, {s: (lambda s=s: pre_poke(s)) for s in SIDES}, frame="tcp"),
-            MoveBothLinear("poke", scene, {s: (lambda s=s: poke_offset(s)) for s in SIDES}, may_touch=("table",),
-                           speed_scale=POKE_SPEED),
-            both("pinch", lambda s: RampAbAd(f"pinch {s}", scene.grippers[s], PINCH_OPEN, PINCH_CLOSED, PINCH_CLOSE_S)),
-            both("squeeze", lambda s: SetGripperMode(f"squeeze {s}", scene.grippers[s], PINCH_SQUEEZE)),
-            WaitSim("fingers close", scene.world, PINCH_SETTLE_S),
-            both("hold", lambda s: SetGripperMode(f"hold {s}", scene.grippers[s], Holding())),
+            poke_and_pinch(scene, SIDES, grasp, c["approach_angle_deg"], lambda side: press_m),
             MoveBothLinear("lift", scene, {"left": (0.0, LIFT_SPREAD_M, LIFT_M), "right": (0.0, -LIFT_SPREAD_M, LIFT_M)},
                            may_touch=("table",), speed_scale=0.15),
             WaitSim("hold up", scene.world, HOLD_S),

@@ -72,6 +72,7 @@ def test_lateral_compliance_keeps_the_table_force_down():
     compliant = run_trial(PICK, seed=1)
     rigid = run_trial(PICK, seed=1, overrides={"lateral_compliance": False})
     assert rigid.metrics["peak_table_force_n"] > compliant.metrics["peak_table_force_n"]
+    assert compliant.success and not rigid.success  # the rigid poke jams (over the 40 N damage limit)
 
 
 # --- the pinch decides, not a rule: grippers that should lift nothing lift nothing ---

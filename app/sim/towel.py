@@ -29,6 +29,10 @@ class TowelConfig:
     spring_damping: float = 0.1
     friction: float = 0.5
     collision_margin_m: float = 0.005
+    # Folding needs both (DESIGN §4): without self-collision folded halves sink into
+    # each other; with damping in all directions the cloth slides as one sheet.
+    self_collision: bool = False
+    damping_all_directions: bool = True
     rgba: tuple[float, float, float, float] = (0.10, 0.25, 0.85, 1.0)
     centre_xy: tuple[float, float] = (0.45, 0.0)
     yaw_rad: float = 0.0
@@ -70,7 +74,8 @@ class Towel:
             grid_mesh_path(c), basePosition=[c.centre_xy[0], c.centre_xy[1], table_top_z + c.drop_height_m],
             baseOrientation=orientation, scale=1.0, mass=c.mass_kg, useNeoHookean=0, useBendingSprings=1,
             useMassSpring=1, springElasticStiffness=c.spring_stiffness, springDampingStiffness=c.spring_damping,
-            springDampingAllDirections=1, useSelfCollision=0, frictionCoeff=c.friction, useFaceContact=1,
+            springDampingAllDirections=int(c.damping_all_directions), useSelfCollision=int(c.self_collision),
+            frictionCoeff=c.friction, useFaceContact=1,
             collisionMargin=c.collision_margin_m, physicsClientId=cid)
         p.changeVisualShape(self.body, -1, rgbaColor=list(c.rgba), flags=p.VISUAL_SHAPE_DOUBLE_SIDED,
                             physicsClientId=cid)

@@ -1,0 +1,70 @@
+"""The paper's poke-and-pinch (§III-D) as one subtree, for any grippers and grasp points.
+
+Open in the pinch configuration, move above the grasp points with the grippers
+inclined by the approach angle (so that pressing on the table bends the fingers
+into their lateral compliance), press straight down, close slowly (the fingertips
+drag the cloth into a fold between the pads), squeeze, and shut the valves
+(Holding). Used by `pick_towel` and the towel tasks that re-grasp.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import py_trees
+from py_trees.common import ParallelPolicy
+
+from app.behaviours.arm_motion import MoveArmToPose, MoveBothArms, MoveBothLinear, MoveLinear
+from app.behaviours.gripper_commands import RampAbAd, SetGripperMode
+from app.behaviours.perception import WaitSim
+from app.behaviours.pinch import (PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, PINCH_SETTLE_S, PINCH_SQUEEZE,
+                                  pinch_pose)
+from app.gripper.modes import Holding
+
+PRE_POKE_HEIGHT_M = 0.06
+POKE_SPEED = 0.08   # fraction of the arm's datasheet limits: a slow, careful press
+
+# side -> (point on the towel's surface, world; inward direction, xy: from the edge into the towel)
+GraspFor = Callable[[str], tuple[np.ndarray, np.ndarray]]
+
+
+def each(name: str, sides, make) -> py_trees.behaviour.Behaviour:
+    """`make(side)` for every side at once (one side: just that behaviour)."""
+    if len(sides) == 1:
+        return make(sides[0])
+    return py_trees.composites.Parallel(name, policy=ParallelPolicy.SuccessOnAll(),
+                                        children=[make(side) for side in sides])
+
+
+def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_angle_deg: float,
+                   press_m: Callable[[str], float], name: str = "poke and pinch") -> py_trees.behaviour.Behaviour:
+    """The subtree for `sides` ("left", "right" or both): `grasp_for(side)` and
+    `press_m(side)` (how far below the surface point the tool centre goes) are
+    called when the motions start, so they may read what perception found."""
+    def pre_poke(side):
+        point, inward = grasp_for(side)
+        return pinch_pose(point, inward, approach_angle_deg, PRE_POKE_HEIGHT_M)
+
+    def poke_offset(side):
+        target_z = grasp_for(side)[0][2] - press_m(side)
+        return (0.0, 0.0, target_z - scene.arms[side].tcp_pose().position[2])
+
+    if len(sides) == 2:
+        above = MoveBothArms("pre-poke", scene, {s: (lambda s=s: pre_poke(s)) for s in sides}, frame="tcp")
+        poke = MoveBothLinear("poke", scene, {s: (lambda s=s: poke_offset(s)) for s in sides},
+                              may_touch=("table",), speed_scale=POKE_SPEED)
+    else:
+        side = sides[0]
+        above = MoveArmToPose("pre-poke", scene, side, lambda: pre_poke(side), frame="tcp")
+        poke = MoveLinear("poke", scene, side, lambda: poke_offset(side), may_touch=("table",),
+                          speed_scale=POKE_SPEED)
+    grippers = scene.grippers
+    return py_trees.composites.Sequence(name, memory=True, children=[
+        each("open to pinch", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
+        above,
+        poke,
+        each("pinch", sides, lambda s: RampAbAd(f"pinch {s}", grippers[s], PINCH_OPEN, PINCH_CLOSED, PINCH_CLOSE_S)),
+        each("squeeze", sides, lambda s: SetGripperMode(f"squeeze {s}", grippers[s], PINCH_SQUEEZE)),
+        WaitSim("fingers close", scene.world, PINCH_SETTLE_S),
+        each("hold", sides, lambda s: SetGripperMode(f"hold {s}", grippers[s], Holding())),
+    ])

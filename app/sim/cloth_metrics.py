@@ -1,0 +1,89 @@
+"""How well a square grid cloth is folded, from its nodes alone (simulator state).
+
+The fold measure is SoftGym's ClothFold: a fold in half along a grid midline pairs
+each node of the moving half with its mirror image in the stationary half; a
+perfect fold puts every pair together. `fold_error_m` is the mean distance between
+paired nodes and `fold_performance` = 1 - error / (the same error of the flat,
+unfolded cloth): 0 flat, 1 perfect. The mirror measure alone rewards two halves sunk
+into each other (measured with self-collision off: it scores higher), so the layers
+are checked too: `layer_pass_through` is the fraction of pairs whose moved node lies
+below its stationary partner, `layer_separation_m` the median height of moved nodes
+above their partners. `footprint_ratio` is the area the cloth covers seen from
+above over its flat area (about 0.5 after one fold, 0.25 after two).
+
+Grid indices follow `Towel`: node k sits at row j = k // n (the towel's own y) and
+column i = k % n (its own x). A fold `across="columns"` mirrors column i onto column
+n - 1 - i (the fold line runs along the towel's y); `across="rows"` mirrors rows.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FOOTPRINT_CELL_M = 0.004
+
+
+@dataclass(frozen=True)
+class FoldMetrics:
+    fold_error_m: float
+    fold_performance: float
+    stationary_drift_m: float
+    layer_pass_through: float
+    layer_separation_m: float
+    footprint_ratio: float
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(self.__dict__)
+
+
+def mirror_pairs(n: int, across: str = "columns", moving: str = "low") -> tuple[np.ndarray, np.ndarray]:
+    """(moving node indices, their stationary partners) for a fold in half."""
+    if across not in ("columns", "rows") or moving not in ("low", "high"):
+        raise ValueError("across must be 'columns' or 'rows', moving 'low' or 'high'")
+    j, i = np.divmod(np.arange(n * n), n)
+    index = i if across == "columns" else j
+    half = index < n // 2 if moving == "low" else index >= n - n // 2
+    mirrored = np.where(across == "columns", j * n + (n - 1 - i), (n - 1 - j) * n + i)
+    return np.flatnonzero(half), mirrored[half]
+
+
+def footprint_area(nodes: np.ndarray, triangles: np.ndarray, cell_m: float = FOOTPRINT_CELL_M) -> float:
+    """Area (m^2) covered by the cloth's triangles projected on the floor, on a grid."""
+    xy = nodes[:, :2]
+    low = xy.min(axis=0) - cell_m
+    shape = np.ceil((xy.max(axis=0) + cell_m - low) / cell_m).astype(int) + 1
+    centres = low + (np.stack(np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij"), -1) + 0.5) * cell_m
+    covered = np.zeros(shape, dtype=bool)
+    for a, b, c in xy[triangles]:
+        lo = np.maximum(((np.minimum(np.minimum(a, b), c) - low) / cell_m).astype(int), 0)
+        hi = np.minimum(((np.maximum(np.maximum(a, b), c) - low) / cell_m).astype(int) + 1, shape - 1)
+        patch = centres[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1]
+        covered[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1] |= _inside_triangle(patch, a, b, c)
+    return float(covered.sum()) * cell_m * cell_m
+
+
+def _inside_triangle(points, a, b, c) -> np.ndarray:
+    def side(p, q, r):
+        return (p[..., 0] - r[0]) * (q[1] - r[1]) - (q[0] - r[0]) * (p[..., 1] - r[1])
+    d1, d2, d3 = side(points, a, b), side(points, b, c), side(points, c, a)
+    negative = (d1 < 0) | (d2 < 0) | (d3 < 0)
+    positive = (d1 > 0) | (d2 > 0) | (d3 > 0)
+    return ~(negative & positive)
+
+
+def fold_metrics(nodes: np.ndarray, flat_nodes: np.ndarray, triangles: np.ndarray, n: int,
+                 across: str = "columns", moving: str = "low") -> FoldMetrics:
+    """The fold of `nodes` against the same cloth lying flat as `flat_nodes`."""
+    moved, partners = mirror_pairs(n, across, moving)
+    error = float(np.linalg.norm(nodes[moved] - nodes[partners], axis=1).mean())
+    flat_error = float(np.linalg.norm(flat_nodes[moved] - flat_nodes[partners], axis=1).mean())
+    stationary = np.setdiff1d(np.arange(n * n), moved)
+    height = nodes[moved, 2] - nodes[partners, 2]
+    return FoldMetrics(
+        fold_error_m=error,
+        fold_performance=1.0 - error / flat_error,
+        stationary_drift_m=float(np.linalg.norm(nodes[stationary] - flat_nodes[stationary], axis=1).mean()),
+        layer_pass_through=float(np.mean(height < 0.0)),
+        layer_separation_m=float(np.median(height)),
+        footprint_ratio=footprint_area(nodes, triangles) / footprint_area(flat_nodes, triangles))

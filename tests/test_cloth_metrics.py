@@ -1,0 +1,46 @@
+"""The fold measure on cloths placed by hand: flat, folded on top, folded through."""
+import numpy as np
+import pytest
+
+from app.sim.cloth_metrics import fold_metrics, mirror_pairs
+from app.sim.towel import grid_triangles
+
+N, SIZE = 10, 0.30
+
+
+def flat():
+    xs = np.linspace(-SIZE / 2, SIZE / 2, N)
+    return np.array([[x, y, 0.005] for y in xs for x in xs])
+
+
+def folded(lift_m):
+    """The low-column half laid over the high half, `lift_m` above it."""
+    nodes = flat()
+    moved, partners = mirror_pairs(N, "columns", "low")
+    nodes[moved] = nodes[partners] + np.array([0.0, 0.0, lift_m])
+    return nodes
+
+
+def test_a_flat_cloth_scores_zero_and_covers_its_area():
+    m = fold_metrics(flat(), flat(), grid_triangles(N), N)
+    assert m.fold_performance == pytest.approx(0.0) and m.footprint_ratio == pytest.approx(1.0)
+    assert m.stationary_drift_m == 0.0
+
+
+def test_a_fold_on_top_scores_near_one_with_half_the_footprint():
+    m = fold_metrics(folded(0.006), flat(), grid_triangles(N), N)
+    assert m.fold_performance > 0.95 and m.layer_pass_through == 0.0
+    # columns 4 and 5 land on each other: 4 of the 9 squares across remain covered
+    assert m.layer_separation_m == pytest.approx(0.006) and m.footprint_ratio == pytest.approx(4 / 9, abs=0.02)
+
+
+def test_halves_sunk_through_each_other_are_caught_by_the_layer_check():
+    m = fold_metrics(folded(-0.006), flat(), grid_triangles(N), N)
+    assert m.fold_performance > 0.95          # the mirror measure alone would pass it
+    assert m.layer_pass_through == 1.0 and m.layer_separation_m < 0
+
+
+def test_mirror_pairs_pair_each_node_once_across_the_midline():
+    moved, partners = mirror_pairs(N, "rows", "high")
+    assert len(moved) == N * N // 2 and not set(moved) & set(partners)
+    assert np.all(moved // N >= N // 2) and np.all(moved // N + partners // N == N - 1)
