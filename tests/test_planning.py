@@ -86,6 +86,9 @@ def test_the_other_arm_is_an_obstacle(setup):
 @pytest.mark.parametrize("planner", ["PRMstar", "BITstar"])  # RRT*: see run.py bench planning
 def test_other_planners_solve_the_crossing_query(setup, planner):
     scene, ps = setup
+    # Seeded: unseeded, the outcome hung on how much of OMPL's stream earlier tests had
+    # drawn (PRM* missed its 3 s budget once in a full run); seed 0 solves in ~0.9 s.
+    seed_everything(0)
     result = plan(scene, ps, crossing_goal(scene), planner=planner, try_direct=False, time_budget_s=3.0)
     assert result.ok and wall_clearance(ps, result.path) > 0.0
 

@@ -110,16 +110,13 @@ def test_fingers_closed_in_the_air_pressed_on_the_towel_lift_nothing():
     assert press_and_lift((0.45, 0.0), (0.0, -1.0), close_before=True, close_at_bottom=False) < 0.02
 
 
-def test_open_fingers_that_never_close_lift_nothing():
-    assert press_and_lift((0.45, 0.11), (0.0, -1.0), close_before=False, close_at_bottom=False) < 0.02
-
-
 def test_fingers_closing_beside_the_towel_edge_lift_nothing():
     assert press_and_lift((0.45, 0.19), (0.0, -1.0), close_before=False, close_at_bottom=True) < 0.02
 
 
 def test_the_same_close_at_the_towel_edge_lifts_it():
-    """The control for the three above: the same motion, closing 4 cm inside the edge."""
+    """The control for the two above: the same motion, closing 4 cm inside the edge.
+    (Open fingers that never close hold nothing: tests/test_layer_pinch.py.)"""
     assert press_and_lift((0.45, 0.11), (0.0, -1.0), close_before=False, close_at_bottom=True) > 0.10
 
 
