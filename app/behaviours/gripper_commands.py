@@ -52,23 +52,39 @@ def CloseGripper(name: str, gripper: Gripper, command: GripperCommand = Power(),
     return SetGripperMode(name, gripper, command, **kwargs)
 
 
-class RampAbAd(py_trees.behaviour.Behaviour):
-    """Moves an Ab/Ad posture from `start` to `end` (all three angles, linearly) over
-    `duration_s`, one command per tick; succeeds at the end. A slow close lets the
-    fingertips drag what they press on instead of snapping shut over it."""
+class GripperRamp(py_trees.behaviour.Behaviour):
+    """Base of behaviours that move a gripper's command over `duration_s`: each tick
+    calls `command_at(s)` with s the fraction of the time gone (0 -> 1) and succeeds
+    when it reaches 1."""
 
-    def __init__(self, name: str, gripper: Gripper, start: AbAd, end: AbAd, duration_s: float):
+    def __init__(self, name: str, gripper: Gripper, duration_s: float):
         super().__init__(name)
-        self.gripper, self.start, self.end, self.duration_s = gripper, start, end, duration_s
+        self.gripper, self.duration_s = gripper, duration_s
         self._t0 = 0.0
 
     def initialise(self) -> None:
         self._t0 = self.gripper.world.sim_time
 
+    def command_at(self, s: float) -> None:
+        raise NotImplementedError
+
     def update(self) -> Status:
         s = min(1.0, (self.gripper.world.sim_time - self._t0) / self.duration_s)
+        self.command_at(s)
+        return Status.SUCCESS if s >= 1.0 else Status.RUNNING
+
+
+class RampAbAd(GripperRamp):
+    """Moves an Ab/Ad posture from `start` to `end` (all three angles, linearly) over
+    `duration_s`; succeeds at the end. A slow close lets the fingertips drag what
+    they press on instead of snapping shut over it."""
+
+    def __init__(self, name: str, gripper: Gripper, start: AbAd, end: AbAd, duration_s: float):
+        super().__init__(name, gripper, duration_s)
+        self.start, self.end = start, end
+
+    def command_at(self, s: float) -> None:
         a, b = self.start, self.end
         self.gripper.command(AbAd(a.root_flexion_deg + s * (b.root_flexion_deg - a.root_flexion_deg),
                                   a.lateral_deg + s * (b.lateral_deg - a.lateral_deg),
                                   a.tip_deg + s * (b.tip_deg - a.tip_deg), finger=self.end.finger))
-        return Status.SUCCESS if s >= 1.0 else Status.RUNNING

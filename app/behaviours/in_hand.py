@@ -10,7 +10,7 @@ import pybullet as p
 from py_trees.common import Status
 
 from app.behaviours.arm_motion import MoveArmToPose, MoveLinear
-from app.behaviours.gripper_commands import SetGripperMode
+from app.behaviours.gripper_commands import GripperRamp, SetGripperMode
 from app.behaviours.perception import WaitSim
 from app.gripper.modes import AbAd
 from app.sim.props import hold_in_place
@@ -18,26 +18,20 @@ from app.sim.scene import FLANGE_DOWN
 from app.spatial import Pose, quat_to_matrix, rotation_vector
 
 
-class SwingLateral(py_trees.behaviour.Behaviour):
+class SwingLateral(GripperRamp):
     """Ramps each finger's lateral angle (deg) from `start` to `end` over
     `duration_s`, root flexion and tip held as in `grasp`; succeeds at the end.
     `lateral`: finger -> (start, end), e.g. {"a": (0, 20), "b": (0, -20)} swings
     the fingers in opposite directions."""
 
     def __init__(self, name: str, gripper, grasp: AbAd, lateral: dict[str, tuple[float, float]], duration_s: float):
-        super().__init__(name)
-        self.gripper, self.grasp, self.lateral, self.duration_s = gripper, grasp, lateral, duration_s
-        self._t0 = 0.0
+        super().__init__(name, gripper, duration_s)
+        self.grasp, self.lateral = grasp, lateral
 
-    def initialise(self) -> None:
-        self._t0 = self.gripper.world.sim_time
-
-    def update(self) -> Status:
-        s = min(1.0, (self.gripper.world.sim_time - self._t0) / self.duration_s)
+    def command_at(self, s: float) -> None:
         for finger, (start, end) in self.lateral.items():
             self.gripper.command(AbAd(self.grasp.root_flexion_deg, start + s * (end - start), self.grasp.tip_deg,
                                       finger=finger))
-        return Status.SUCCESS if s >= 1.0 else Status.RUNNING
 
 
 class LetGo(py_trees.behaviour.Behaviour):

@@ -171,10 +171,17 @@ class Gripper:
             faces[f] = PadFace(centre, rotation, normal, g.link_width_m / 2, (span[1] - span[0]) * g.distal_length_m / 2)
         return faces
 
+    def fingers_touching(self, body: int, distal_only: bool = False) -> set[str]:
+        """The fingers whose distal link or pads (only the distal pad if `distal_only`)
+        touch `body` (simulator contacts)."""
+        finger_of = {link: f for f in FINGERS
+                     for link in (self.distal_links[f], *self.pad_links[f][1 if distal_only else 0:])}
+        return {finger_of[c[3]] for c in p.getContactPoints(self.body, body, physicsClientId=self.world.cid)
+                if c[3] in finger_of}
+
     def pinches(self, body: int) -> bool:
         """Both fingers touch `body` with their distal link or a pad (simulator contacts)."""
-        touching = {c[3] for c in p.getContactPoints(self.body, body, physicsClientId=self.world.cid)}
-        return all(touching & {self.distal_links[f], *self.pad_links[f]} for f in FINGERS)
+        return self.fingers_touching(body) == set(FINGERS)
 
     def to_gripper_frame(self, point_world) -> np.ndarray:
         palm = self.palm_pose()

@@ -93,6 +93,7 @@ class Pinch:
     nodes: list[int]
     thickness_m: float
     spacer_vertices: np.ndarray     # in the spacer's own frame
+    b_links: frozenset              # finger b's distal link and pad: what presses on the spacer
     pivot: np.ndarray               # where the hold keeps the patch, in pad a's frame
     normal_n: float = -1.0          # smoothed squeeze on one face (N); < 0 until first measured
     lost_periods: int = 0
@@ -154,9 +155,8 @@ class LayerPinch:
         pinch, gripper = self.pinches[name], self.grippers[name]
         if pinch is None:
             return 0.0
-        links = {gripper.distal_links["b"], gripper.pad_links["b"][1]}
         return float(sum(c[9] for c in p.getContactPoints(pinch.spacer, gripper.body, physicsClientId=gripper.world.cid)
-                         if c[4] in links))
+                         if c[4] in pinch.b_links))
 
     def friction_coefficient(self, name: str) -> float:
         """Towel on silicone, by PyBullet's rule for two bodies: the product of their
@@ -182,7 +182,8 @@ class LayerPinch:
             # Just formed, the spacer sits 0.2 mm clear of pad b: the fingers get
             # `squeeze_grace_s` to close on it before a missing squeeze counts.
             young = gripper.world.sim_time - pinch.formed_at_s < self.rule.squeeze_grace_s
-            if self.holding(name) or (young and self._squeezed(gripper, pinch)):
+            pressed = pinch.normal_n >= self.rule.min_squeeze_n
+            if (pressed or young) and self._squeezed(gripper, pinch):
                 pinch.lost_periods = 0
                 continue
             pinch.lost_periods += 1
@@ -204,10 +205,9 @@ class LayerPinch:
         self.pinches[name] = None
 
     # --- forming a pinch --------------------------------------------------------------
-    def layer_between_pads(self, gripper, nodes: np.ndarray):
-        """Where towel lies between the two distal pad faces: the (y, z) coordinates on
-        pad a's face of the rays that cross it, or None."""
-        faces = gripper.distal_pad_faces()
+    def layer_between_pads(self, faces: dict, nodes: np.ndarray):
+        """Where towel lies between the two distal pad faces (`Gripper.distal_pad_faces`):
+        the (y, z) coordinates on pad a's face of the rays that cross it, or None."""
         a, b = faces["a"], faces["b"]
         if a.normal @ b.normal > -math.cos(math.radians(self.rule.max_wedge_deg)):
             return None
@@ -227,12 +227,12 @@ class LayerPinch:
         return np.column_stack([y[usable][crossed], z[usable][crossed]])
 
     def _try_to_pinch(self, name, gripper, nodes) -> None:
-        if self._touching_fingers(gripper, self.towel.body) != set(FINGERS):
-            return
-        crossings = self.layer_between_pads(gripper, nodes)
-        if crossings is None:
+        if gripper.fingers_touching(self.towel.body, distal_only=True) != set(FINGERS):
             return
         faces = gripper.distal_pad_faces()
+        crossings = self.layer_between_pads(faces, nodes)
+        if crossings is None:
+            return
         a, b = faces["a"], faces["b"]
         # The spacer covers the face where the towel crosses (half a ray spacing beyond
         # the outer rays, within the face). It is as thick as the narrowest gap it spans,
@@ -260,7 +260,8 @@ class LayerPinch:
                             p.createCollisionShape(p.GEOM_MESH, vertices=(vertices - centre).tolist(),
                                                    physicsClientId=cid), centre)
         # The spacer is pad a's side of the layer: it meets finger b alone.
-        for link in (gripper.distal_links["b"], gripper.pad_links["b"][1]):
+        b_links = frozenset((gripper.distal_links["b"], gripper.pad_links["b"][1]))
+        for link in b_links:
             p.setCollisionFilterPair(spacer, gripper.body, -1, link, 1, physicsClientId=cid)
         weld = self._join(gripper, spacer, p.JOINT_FIXED)
         p.changeConstraint(weld, maxForce=1e4, physicsClientId=cid)
@@ -269,7 +270,7 @@ class LayerPinch:
         anchors = [p.createSoftBodyAnchor(self.towel.body, i, patch, -1, physicsClientId=cid) for i in chosen]
         hold = self._join(gripper, patch, p.JOINT_POINT2POINT)
         p.changeConstraint(hold, maxForce=0.0, erp=self.rule.hold_erp, physicsClientId=cid)  # no squeeze yet
-        self.pinches[name] = Pinch(spacer, weld, patch, hold, anchors, chosen, thickness, vertices - centre,
+        self.pinches[name] = Pinch(spacer, weld, patch, hold, anchors, chosen, thickness, vertices - centre, b_links,
                                    self._in_pad_frame(gripper, patch), formed_at_s=gripper.world.sim_time)
         self.events.append((gripper.world.sim_time, name, "formed", f"layer {1000 * thickness:.1f} mm, nodes {chosen}"))
 
@@ -344,12 +345,6 @@ class LayerPinch:
                 p.applyExternalForce(body, -1, [0, 0, -mass * g], position, p.WORLD_FRAME, physicsClientId=cid)
             pinch.squeeze_sum_n += self.squeeze_n(name)
             pinch.squeeze_steps += 1
-
-    @staticmethod
-    def _touching_fingers(gripper, body: int) -> set[str]:
-        finger_of = {link: f for f in FINGERS for link in (gripper.distal_links[f], gripper.pad_links[f][1])}
-        return {finger_of[c[4]] for c in p.getContactPoints(body, gripper.body, physicsClientId=gripper.world.cid)
-                if c[4] in finger_of}
 
 
 def pad_friction_through_towel(gripper, towel, table: int, nodes: np.ndarray, state: dict) -> None:
