@@ -186,7 +186,9 @@ class MoveBothArms(ArmMotion):
 
 class MoveLinear(ArmMotion):
     """Moves one arm's flange in a straight line by `offset` (m, world frame; or a
-    callable returning it when the move starts), keeping its orientation.
+    callable returning it when the move starts), keeping its orientation. An (K, 3)
+    offset is a polyline through K waypoints (each offset from the start), timed as
+    one motion: an arc without stops at its corners.
     `may_touch`: obstacles its gripper may touch on the way (a poke into the table).
     `speed_scale`: fraction of the arm's datasheet limits (default: the arm's own)."""
 
@@ -200,20 +202,26 @@ class MoveLinear(ArmMotion):
     def plan(self):
         ps = planning_scene(self.scene)
         allowed = frozenset().union(*(ps.gripper_touching(side, o) for side in self.sides for o in self.may_touch))
-        starts, ends = {}, {}
+        poses = {}
         for arm in self.arms:
             offset = self._offsets[arm.name]
-            offset = np.asarray(offset() if callable(offset) else offset, dtype=float)
-            starts[arm.name] = arm.flange_pose()
-            ends[arm.name] = Pose(tuple(np.add(starts[arm.name].position, offset)), starts[arm.name].orientation)
-        steps = max(line_steps(starts[s], ends[s], self.step_m) for s in self.sides)
+            offsets = np.atleast_2d(np.asarray(offset() if callable(offset) else offset, dtype=float))
+            start = arm.flange_pose()
+            poses[arm.name] = [start] + [Pose(tuple(np.add(start.position, o)), start.orientation) for o in offsets]
+        segments = len(poses[self.sides[0]]) - 1
+        if any(len(poses[s]) - 1 != segments for s in self.sides):
+            return "the arms' polylines have different numbers of waypoints"
         paths = []
         for arm in self.arms:
-            path, reason = line_joint_path(arm.kinematics, arm.joint_positions(), starts[arm.name], ends[arm.name],
-                                           steps)
-            if path is None:
-                return f"straight move of '{arm.name}' refused: {reason}"
-            paths.append(path)
+            q, pieces = arm.joint_positions(), []
+            for k in range(segments):
+                steps = max(line_steps(poses[s][k], poses[s][k + 1], self.step_m) for s in self.sides)
+                piece, reason = line_joint_path(arm.kinematics, q, poses[arm.name][k], poses[arm.name][k + 1], steps)
+                if piece is None:
+                    return f"straight move of '{arm.name}' refused: {reason}"
+                pieces.append(piece if k == 0 else piece[1:])
+                q = piece[-1]
+            paths.append(np.vstack(pieces))
         blocked = first_collision(ps.world, self.sides, paths, allowed)
         if blocked:
             return f"straight move of {' and '.join(self.sides)} refused: {blocked}"

@@ -32,6 +32,7 @@ class TowelDetection:
     grasp_points_world: dict[str, np.ndarray]     # moved inset_m into the towel
     rectangle: tuple                               # cv2.minAreaRect in table coordinates, mm
     midpoints_px: dict[str, np.ndarray]           # the edge midpoints in the image
+    corners_world: np.ndarray                      # (4, 3) the rectangle's corners, in order, on the surface
     images: dict[str, np.ndarray] = field(default_factory=dict)
 
 
@@ -67,7 +68,8 @@ def detect_towel(frame: RGBDFrame, inset_m: float = 0.04, keep_images: bool = Fa
         inward /= np.linalg.norm(inward)
         grasp[side] = np.array([point[0] + inward[0] * inset_m, point[1] + inward[1] * inset_m, point[2]])
     midpoints_px = {side: _project(frame, point) for side, point in edge.items()}
-    detection = TowelDetection(edge, grasp, rectangle, midpoints_px)
+    corners_world = np.column_stack([corners, np.full(4, surface_z)])
+    detection = TowelDetection(edge, grasp, rectangle, midpoints_px, corners_world)
     if keep_images:
         corners_px = np.array([_project(frame, np.array([*c, surface_z])) for c in corners])
         detection.images = _step_images(bgr, mask, roi, edges, corners_px,

@@ -1,0 +1,98 @@
+"""Folding a towel in half by carrying one of its edges over the opposite one.
+
+Geometry from the detected rectangle (`TowelDetection.corners_world`): the edge that
+moves is the one facing away from the fold's direction; its grasp points sit
+`inset_m` inside it, and each lands on its mirror image across the fold line (the
+rectangle's midline parallel to that edge). The carry is an arc over the fold line
+(`fold_arc`), timed as one motion; then the fingers open and rise clear.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import py_trees
+
+from app.behaviours.arm_motion import MoveBothLinear, MoveLinear
+from app.behaviours.gripper_commands import SetGripperMode
+from app.behaviours.perception import WaitSim
+from app.behaviours.pinch import PINCH_OPEN
+from app.behaviours.poke_pinch import each
+
+CARRY_SPEED = 0.06     # fraction of the arm's limits: the cloth follows without flicking
+OPEN_WAIT_S = 0.5
+RISE_AFTER_M = 0.08
+ARC_POINTS = 12
+
+
+@dataclass(frozen=True)
+class EdgeFold:
+    grasps: dict[str, np.ndarray]   # side -> grasp point on the towel's surface (world)
+    inward: np.ndarray              # unit xy vector from the moving edge into the towel
+    carry_m: float                  # how far each grasp point travels to its mirror image
+
+    def target(self, side: str) -> np.ndarray:
+        return self.grasps[side] + np.append(self.inward * self.carry_m, 0.0)
+
+
+def edge_fold(corners_world: np.ndarray, direction_xy, along_m: dict[str, float], inset_m: float,
+              gathered_m: float = 0.0) -> EdgeFold:
+    """The fold that moves the rectangle's edge facing away from `direction_xy` onto the
+    opposite edge. `along_m`: side -> grasp offset from the edge's midpoint along it
+    (positive towards +y, or +x for an edge across the robot). `gathered_m`: cloth the
+    pinch gathers between its pads, which no longer reaches towards the fold line, so
+    the carry is that much shorter."""
+    corners = np.asarray(corners_world, dtype=float)
+    centre = corners.mean(axis=0)
+    direction = np.asarray(direction_xy, dtype=float) / np.linalg.norm(direction_xy)
+    best = None
+    for i in range(4):
+        a, b = corners[i], corners[(i + 1) % 4]
+        mid = (a + b) / 2
+        inward = centre[:2] - mid[:2]
+        width = 2 * np.linalg.norm(inward)
+        inward /= np.linalg.norm(inward)
+        score = float(inward @ direction)
+        if best is None or score > best[0]:
+            best = (score, a, b, mid, inward, width)
+    _, a, b, mid, inward, width = best
+    along = (b - a)[:2] / np.linalg.norm((b - a)[:2])
+    if along[np.argmax(np.abs(along))] < 0:
+        along = -along
+    grasps = {side: mid + np.append(along * s + inward * inset_m, 0.0) for side, s in along_m.items()}
+    return EdgeFold(grasps, inward, width - 2 * inset_m - gathered_m)
+
+
+def fold_arc(fold: EdgeFold, lift_m: float, release_height_m: float, points: int = ARC_POINTS) -> np.ndarray:
+    """(points, 3) offsets from the pinch along half an ellipse over the fold line:
+    `lift_m` high at the top (at most half the carry), ending `release_height_m` above the start over the
+    grasp's mirror image. It starts straight up and never strays farther from the
+    fold line than the grasp was, so the cloth between
+    the grasp and the fold stays slack and does not drag the half that stays."""
+    theta = np.linspace(0.0, np.pi, points + 1)[1:]
+    radius = fold.carry_m / 2
+    horizontal = radius * (1 - np.cos(theta))
+    vertical = min(lift_m, radius) * np.sin(theta) + release_height_m * (1 - np.cos(theta)) / 2
+    return np.column_stack([fold.inward[0] * horizontal, fold.inward[1] * horizontal, vertical])
+
+
+def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, release_height_m: float,
+                  name: str = "fold over") -> py_trees.behaviour.Behaviour:
+    """Carry the pinched edge over the fold line (`fold_arc`), open the fingers and
+    rise. `fold_for()` gives the EdgeFold when the carry starts (it may read what
+    perception found)."""
+    def arc():
+        return fold_arc(fold_for(), lift_m, release_height_m)
+
+    def move(label, offset, speed):
+        if len(sides) == 2:
+            return MoveBothLinear(label, scene, {s: offset for s in sides}, may_touch=("table",), speed_scale=speed)
+        return MoveLinear(label, scene, sides[0], offset, may_touch=("table",), speed_scale=speed)
+
+    grippers = scene.grippers
+    return py_trees.composites.Sequence(name, memory=True, children=[
+        move("carry over", arc, CARRY_SPEED),
+        each("let go", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
+        WaitSim("fingers open", scene.world, OPEN_WAIT_S),
+        move("rise clear", (0.0, 0.0, RISE_AFTER_M), None),
+    ])

@@ -1,0 +1,184 @@
+"""fold_towel: the paper's Fig. 11 pipeline (§IV-C-a) with two grippers.
+
+Procedure: the head camera finds the towel; both grippers poke-and-pinch its edge
+nearest the robot (`app.behaviours.poke_pinch`), carry it in an arc over the far
+edge and lay it there (`app.behaviours.fold`), open and rise (Fig. 11 b-d). With
+`folds=2` the camera looks again and the right gripper moves the right half onto
+the left (step e). With `carry_away` the camera looks once more and the left
+gripper picks the folded towel and carries it away (step f).
+
+Judged from simulator state (the towel's nodes), each fold after the towel settled:
+SoftGym's ClothFold mirror measure (`app.sim.cloth_metrics`), normalised against
+the towel before that fold, >= MIN_FOLD_PERFORMANCE; the half that should stay put
+moved <= MAX_DRIFT_M; the layers rest on each other (< MAX_PASS_THROUGH of mirrored
+pairs with the moved node below its partner, median separation within
+LAYER_SEPARATION_M). With `carry_away`: the lowest node >= MIN_CARRY_HEIGHT_M above
+the table, held (the pinch model's `holding`) by one gripper only.
+"""
+import dataclasses
+
+import numpy as np
+import py_trees
+
+from app.behaviours import DetectTowel, MoveBothArms, MoveLinear, WaitSim
+from app.behaviours.fold import carry_and_lay, edge_fold
+from app.behaviours.in_hand import Do
+from app.behaviours.poke_pinch import poke_and_pinch
+from app.sim.camera import CameraConfig
+from app.sim.cloth_metrics import FoldMetrics, fold_metrics
+from app.sim.scene import SceneConfig, TableConfig
+from app.sim.towel import TowelConfig
+from app.task_api import Condition, Task, Verdict
+
+SIDES = ("left", "right")
+APPROACH_ANGLE_DEG = 45.0
+PRESS_M = 0.025                  # below the detected surface, as pick_towel's poke
+GRASP_SPREAD_M = 0.08            # the two grasps on the moving edge, each side of its middle
+INSET_M = 0.04
+GATHERED_M = 0.02               # cloth the pinch folds between its pads no longer reaches the fold (tuned: 0 and 0.05 scored lower)
+SETTLE_S = 1.5                   # the cloth comes to rest before it is judged or seen again
+CARRY_LIFT_M = 0.30             # straight up: a sideways carry ran the wrist into a singularity
+MIN_FOLD_PERFORMANCE = 0.8
+MAX_DRIFT_M = 0.03
+MAX_PASS_THROUGH = 0.05
+LAYER_SEPARATION_M = (0.002, 0.025)
+MIN_CARRY_HEIGHT_M = 0.10
+FOLD_MARGIN_M = 0.003            # the cloth's collision margin: layers rest 2 x this apart (DESIGN §4)
+
+
+class FoldTowel(Task):
+    name = "fold_towel"
+    description = "Both grippers fold the towel in half, one folds it again, one carries it away (Fig. 11)."
+    conditions = (
+        Condition("towel_x", 0.45, 0.42, 0.48, "m", randomise=True, doc="towel centre, world x"),
+        Condition("towel_y", 0.0, -0.03, 0.03, "m", randomise=True, doc="towel centre, world y"),
+        Condition("towel_yaw_deg", 0.0, -10.0, 10.0, "deg", randomise=True),
+        Condition("folds", 2, 1, 2, doc="1: fold in half with both grippers; 2: then fold again with one"),
+        Condition("carry_away", True, doc="finally one gripper picks the folded towel and lifts it away"),
+        Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm", doc="height of the carry's arc"),
+        Condition("release_height_mm", 0.0, 0.0, 150.0, "mm",
+                  doc="the fingers open this far above the towel's surface (0: on the cloth)"),
+        Condition("self_collision", True, doc="towel self-collision; off: its layers sink into each other"),
+        Condition("camera_noise_mm", 11.0, 0.0, 20.0, "mm", doc="depth noise (Azure Kinect ~11 mm)"),
+    )
+    time_limit_s = 90.0
+
+    def scene_config(self, c):
+        # Folding needs self-collision and damping along the springs only; a table the
+        # cloth grips (mu 0.5 against it) keeps the stationary half in place (DESIGN §4).
+        towel = TowelConfig(centre_xy=(c["towel_x"], c["towel_y"]), yaw_rad=np.radians(c["towel_yaw_deg"]),
+                            self_collision=c["self_collision"], damping_all_directions=False,
+                            collision_margin_m=FOLD_MARGIN_M)
+        camera = CameraConfig(depth_noise_std_m=c["camera_noise_mm"] / 1000)
+        table = dataclasses.replace(TableConfig(), friction=1.0)
+        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera, table=table)
+
+    def setup(self, ctx):
+        self.snapshots = {"flat": ctx.scene.towel.node_positions()}
+
+    def _snapshot(self, scene, key):
+        return Do(f"note the towel ({key})", lambda: self.snapshots.__setitem__(key, scene.towel.node_positions()))
+
+    def build_tree(self, ctx):
+        scene, c = ctx.scene, ctx.conditions
+        board = py_trees.blackboard.Client(name="fold_towel")
+        for key in ("towel_detection", "folded_once", "folded"):
+            board.register_key(key, access=py_trees.common.Access.READ)
+        # The carry ends with the tool centre back at the detected surface (not pressed
+        # into the stack as at the poke: that pushes the top layer through the bottom).
+        lift, release = c["fold_lift_mm"] / 1000, PRESS_M + c["release_height_mm"] / 1000
+
+        def first_fold():
+            return edge_fold(board.towel_detection.corners_world, (1.0, 0.0),
+                             {"left": GRASP_SPREAD_M, "right": -GRASP_SPREAD_M}, INSET_M, GATHERED_M)
+
+        def second_fold():
+            return edge_fold(board.folded_once.corners_world, (0.0, 1.0), {"right": 0.0}, INSET_M, GATHERED_M)
+
+        def grasp_of(fold):
+            return lambda side: (fold().grasps[side], fold().inward)
+
+        steps = [
+            DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
+            poke_and_pinch(scene, SIDES, grasp_of(first_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M),
+            carry_and_lay(scene, SIDES, first_fold, lift, release, name="fold in half"),
+            WaitSim("towel settles", scene.world, SETTLE_S),
+            self._snapshot(scene, "fold 1"),
+        ]
+        # Back to the start posture between steps: out of the camera's view and of the
+        # other arm's way (one gripper left over the towel blocks the next fold).
+        def clear_the_way(label):
+            return MoveBothArms(label, scene, {side: scene.home[side] for side in SIDES})
+        if c["folds"] == 2:
+            steps += [
+                clear_the_way("arms back"),
+                DetectTowel("look again", scene, key="folded_once"),
+                poke_and_pinch(scene, ("right",), grasp_of(second_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M,
+                               name="pinch the right half"),
+                carry_and_lay(scene, ("right",), second_fold, lift, release, name="fold right onto left"),
+                WaitSim("towel settles again", scene.world, SETTLE_S),
+                self._snapshot(scene, "fold 2"),
+            ]
+        if c["carry_away"]:
+            def carry_grasp(side):
+                d = board.folded
+                return d.grasp_points_world[side], d.grasp_points_world[side][:2] - d.edge_midpoints_world[side][:2]
+            steps += [
+                clear_the_way("arms back again"),
+                DetectTowel("find the folded towel", scene, key="folded"),
+                poke_and_pinch(scene, ("left",), carry_grasp, APPROACH_ANGLE_DEG, lambda side: PRESS_M,
+                               name="pinch the folded towel"),
+                MoveLinear("carry away", scene, "left", (0.0, 0.0, CARRY_LIFT_M), may_touch=("table",),
+                           speed_scale=0.15),
+                WaitSim("hold up", scene.world, 1.0),
+            ]
+        return py_trees.composites.Sequence("fold towel", memory=True, children=steps)
+
+    def judge(self, ctx):
+        scene, c = ctx.scene, ctx.conditions
+        towel = scene.towel
+        flat = self.snapshots["flat"]
+        axis_1, axis_2 = _grid_axes(flat, towel.n)
+        checks, metrics = [], {}
+        stages = [("fold 1", "flat", axis_1, "fold1")]
+        if c["folds"] == 2:
+            stages.append(("fold 2", "fold 1", axis_2, "fold2"))
+        for key, before, (across, moving), label in stages:
+            if key not in self.snapshots:
+                metrics[f"{label}_done"] = 0.0
+                checks.append(False)
+                continue
+            m = fold_metrics(self.snapshots[key], self.snapshots[before], towel.triangles, towel.n, across, moving)
+            metrics.update({f"{label}_{k}": v for k, v in m.as_dict().items()})
+            checks.append(fold_passes(m))
+        if c["carry_away"]:
+            height = towel.lowest_node_height(scene.table_top_z)
+            holders = [side for side in SIDES if scene.towel_grasp.holding(side)]
+            metrics["lowest_node_height_m"] = height
+            metrics["holders"] = float(len(holders))
+            checks.append(height >= MIN_CARRY_HEIGHT_M and len(holders) == 1)
+        return Verdict(all(checks), metrics)
+
+
+def fold_passes(m: FoldMetrics) -> bool:
+    """A fold in half, judged: the halves mirrored, the stationary one left in place,
+    and the moved layer resting on it (not sunk into it: the mirror measure alone
+    scores two merged halves as a perfect fold)."""
+    low, high = LAYER_SEPARATION_M
+    return (m.fold_performance >= MIN_FOLD_PERFORMANCE and m.stationary_drift_m <= MAX_DRIFT_M
+            and m.layer_pass_through < MAX_PASS_THROUGH and low <= m.layer_separation_m <= high)
+
+
+def _grid_axes(flat: np.ndarray, n: int):
+    """(across, moving) for the first fold (the half nearest the robot, lowest world x,
+    moves) and the second (the half at lowest world y, the right, moves)."""
+    grid = flat.reshape(n, n, 3)
+    column_dir = grid[:, -1].mean(axis=0) - grid[:, 0].mean(axis=0)   # along the towel's own x
+    row_dir = grid[-1].mean(axis=0) - grid[0].mean(axis=0)            # along its own y
+    if abs(column_dir[0]) >= abs(row_dir[0]):
+        first = ("columns", "low" if column_dir[0] > 0 else "high")
+        second = ("rows", "low" if row_dir[1] > 0 else "high")
+    else:
+        first = ("rows", "low" if row_dir[0] > 0 else "high")
+        second = ("columns", "low" if column_dir[1] > 0 else "high")
+    return first, second

@@ -1,0 +1,55 @@
+"""Folding geometry (app.behaviours.fold) and the fold judge (tasks/fold_towel.py)."""
+import numpy as np
+import pytest
+
+from app.behaviours.fold import edge_fold, fold_arc
+from app.sim.cloth_metrics import fold_metrics, mirror_pairs
+from app.sim.towel import grid_triangles
+from tasks.fold_towel import fold_passes
+
+N, SIZE = 10, 0.30
+SQUARE = np.array([[0.30, -0.15, 0.76], [0.60, -0.15, 0.76], [0.60, 0.15, 0.76], [0.30, 0.15, 0.76]])
+
+
+def test_a_fold_away_from_the_robot_grasps_the_near_edge_and_lands_on_the_mirror_image():
+    fold = edge_fold(SQUARE, (1.0, 0.0), {"left": 0.08, "right": -0.08}, inset_m=0.04)
+    assert fold.grasps["left"] == pytest.approx([0.34, 0.08, 0.76])
+    assert fold.grasps["right"] == pytest.approx([0.34, -0.08, 0.76])
+    assert fold.target("left") == pytest.approx([0.56, 0.08, 0.76])   # mirrored across x = 0.45
+    shorter = edge_fold(SQUARE, (1.0, 0.0), {"left": 0.0}, inset_m=0.04, gathered_m=0.02)
+    assert shorter.carry_m == pytest.approx(0.20)
+
+
+def test_a_fold_towards_the_left_grasps_the_right_edge():
+    fold = edge_fold(SQUARE, (0.0, 1.0), {"right": 0.0}, inset_m=0.04)
+    assert fold.grasps["right"] == pytest.approx([0.45, -0.11, 0.76])
+    assert fold.inward == pytest.approx([0.0, 1.0])
+
+
+def test_the_carry_arc_rises_first_stays_within_the_fold_radius_and_ends_on_the_target():
+    fold = edge_fold(SQUARE, (1.0, 0.0), {"left": 0.0}, inset_m=0.04)
+    arc = fold_arc(fold, lift_m=0.08, release_height_m=0.025)
+    assert arc[-1] == pytest.approx([fold.carry_m, 0.0, 0.025])
+    assert arc[0][2] > 3 * arc[0][0]                       # starts mostly upwards
+    radius = fold.carry_m / 2
+    from_fold_line = np.hypot(arc[:, 0] - radius, arc[:, 2])
+    assert from_fold_line.max() <= radius + 0.025 + 1e-9   # the cloth to the fold line stays slack
+    assert fold_arc(fold, lift_m=0.5, release_height_m=0.0)[:, 2].max() == pytest.approx(radius, rel=0.02)
+
+
+def _cloth(lift_m, drift_m=0.0):
+    xs = np.linspace(-SIZE / 2, SIZE / 2, N)
+    flat = np.array([[x, y, 0.003] for y in xs for x in xs])
+    nodes = flat.copy()
+    moved, partners = mirror_pairs(N, "columns", "low")
+    stationary = np.setdiff1d(np.arange(N * N), moved)
+    nodes[stationary] += [drift_m, 0.0, 0.0]
+    nodes[moved] = nodes[partners] + [0.0, 0.0, lift_m]
+    return fold_metrics(nodes, flat, grid_triangles(N), N)
+
+
+def test_the_judge_passes_a_layer_resting_on_the_other_and_fails_merged_or_dragged_halves():
+    assert fold_passes(_cloth(0.006))
+    assert not fold_passes(_cloth(0.0))          # merged: a perfect mirror score, no layer
+    assert not fold_passes(_cloth(-0.006))       # sunk through
+    assert not fold_passes(_cloth(0.006, drift_m=0.05))   # the stationary half was dragged
