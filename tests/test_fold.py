@@ -5,7 +5,7 @@ import pytest
 from app.behaviours.fold import edge_fold, fold_arc
 from app.sim.cloth_metrics import fold_metrics, mirror_pairs
 from app.sim.towel import grid_triangles
-from tasks.fold_towel import fold_passes
+from tasks.fold_towel import LAYER_SEPARATION_M, MAX_PASS_THROUGH, fold_passes
 
 N, SIZE = 10, 0.30
 SQUARE = np.array([[0.30, -0.15, 0.76], [0.60, -0.15, 0.76], [0.60, 0.15, 0.76], [0.30, 0.15, 0.76]])
@@ -53,3 +53,37 @@ def test_the_judge_passes_a_layer_resting_on_the_other_and_fails_merged_or_dragg
     assert not fold_passes(_cloth(0.0))          # merged: a perfect mirror score, no layer
     assert not fold_passes(_cloth(-0.006))       # sunk through
     assert not fold_passes(_cloth(0.006, drift_m=0.05))   # the stationary half was dragged
+
+
+@pytest.fixture(scope="module")
+def folds():
+    from app.trials.batch import run_jobs
+    from app.trials.registry import TaskRef
+    once = {"folds": 1, "carry_away": False}
+    jobs = [(1, once), (1, {**once, "release_height_mm": 100.0})]
+    records = run_jobs(TaskRef(name="fold_towel"), "fold_towel", jobs, workers=2)
+    return sorted(records, key=lambda r: r.conditions["release_height_mm"])
+
+
+def test_the_two_gripper_fold_lays_the_near_half_over_the_far_one(folds):
+    record = folds[0]
+    assert record.error is None, record.error
+    m = record.metrics
+    assert m["fold1_fold_performance"] > 0.55 and m["fold1_stationary_drift_m"] < 0.04
+    assert 0.4 < m["fold1_footprint_ratio"] < 0.6          # half the towel's area: it is folded
+
+
+def test_the_judge_fails_a_fold_whose_layers_sink_into_each_other(folds):
+    # PyBullet's cloth self-collision lets parts of the laid half sink into the other
+    # (README, fold_towel): the layer check catches it.
+    record = folds[0]
+    m = record.metrics
+    low, high = LAYER_SEPARATION_M
+    sunk = m["fold1_layer_pass_through"] >= MAX_PASS_THROUGH or not low <= m["fold1_layer_separation_m"] <= high
+    assert sunk and not record.success
+
+
+def test_letting_go_high_above_the_cloth_folds_worse(folds):
+    low, high = folds
+    assert high.error is None
+    assert high.metrics["fold1_fold_performance"] < low.metrics["fold1_fold_performance"] - 0.05

@@ -12,6 +12,7 @@ reason in `feedback_message`; planning never runs past its time budget.
 """
 from __future__ import annotations
 
+import itertools
 from typing import Callable, Union
 
 import numpy as np
@@ -42,9 +43,11 @@ class ArmMotion(py_trees.behaviour.Behaviour):
     settle_timeout_s = 1.0  # after the trajectory ends, time allowed to settle on the goal
     plans = True            # sync the planning scene before `plan()`
 
-    def __init__(self, name: str, scene, sides: list[str], settings: PlannerSettings = PlannerSettings()):
+    def __init__(self, name: str, scene, sides: list[str], settings: PlannerSettings = PlannerSettings(),
+                 speed_scale: float | None = None):
         super().__init__(name)
         self.scene, self.sides, self.settings = scene, sides, settings
+        self.speed_scale = speed_scale  # fraction of the datasheet limits; None: the arm's own
         self.arms = [scene.arms[s] for s in sides]
         self.trajectory = None
         self.goal_q: np.ndarray | None = None
@@ -100,18 +103,36 @@ class ArmMotion(py_trees.behaviour.Behaviour):
     # --- shared planning steps ---------------------------------------------------------
     def _joint_goal(self, arm: Arm, goal, frame: str, q_near) -> np.ndarray | str:
         """A collision-free joint goal for one arm, nearest its start; or a reason."""
-        goal = goal() if callable(goal) else goal
-        if not isinstance(goal, Pose):
-            return np.asarray(goal, dtype=float)
-        flange = arm.tcp_to_flange(goal) if frame == "tcp" else goal
-        candidates = arm.kinematics.candidates(flange, q_near)
-        if not candidates:
-            return f"no IK solution for the {frame} of '{arm.name}' at {np.round(goal.position, 3).tolist()}"
+        found = self._joint_goals([arm], [goal], frame, [q_near])
+        return found if isinstance(found, str) else found[0]
+
+    def _joint_goals(self, arms: list[Arm], goals: list, frame: str, q_nears: list) -> list[np.ndarray] | str:
+        """Joint goals for `arms`, nearest their starts, collision-free together (each
+        arm at its goal, not where the other one is now); or a reason."""
+        options, places = [], []
+        for arm, goal, q_near in zip(arms, goals, q_nears):
+            goal = goal() if callable(goal) else goal
+            if not isinstance(goal, Pose):
+                options.append([np.asarray(goal, dtype=float)])
+                places.append(f"'{arm.name}' at its joint goal")
+                continue
+            places.append(f"'{arm.name}' at {np.round(goal.position, 3).tolist()}")
+            flange = arm.tcp_to_flange(goal) if frame == "tcp" else goal
+            candidates = arm.kinematics.candidates(flange, q_near)
+            if not candidates:
+                return f"no IK solution for the {frame} of '{arm.name}' at {np.round(goal.position, 3).tolist()}"
+            options.append(candidates)
         world = planning_scene(self.scene).world
-        for q in candidates:
-            if world.is_valid({arm.name: q}):
-                return q
-        return f"every IK solution for '{arm.name}' at {np.round(goal.position, 3).tolist()} is in collision"
+        for combination in itertools.product(*options):
+            if world.is_valid({arm.name: q for arm, q in zip(arms, combination)}):
+                return list(combination)
+        return f"every IK solution for {' and '.join(places)} is in collision"
+
+    def _limits(self) -> JointLimits:
+        limits = arm_limits(self.arms)
+        if self.speed_scale is not None:
+            limits = limits.scaled(self.speed_scale / self.arms[0].spec.speed_scale)
+        return limits
 
     def _plan_to(self, goals: list[np.ndarray]):
         world = planning_scene(self.scene).world
@@ -123,7 +144,7 @@ class ArmMotion(py_trees.behaviour.Behaviour):
         self.last_plan = result
         if not result.ok:
             return result.message
-        return time_parametrise(result.path, arm_limits(self.arms))
+        return time_parametrise(result.path, self._limits())
 
 
 class FollowTrajectory(ArmMotion):
@@ -152,11 +173,12 @@ class MoveArmToJoints(ArmMotion):
 
 class MoveArmToPose(ArmMotion):
     """Moves one arm's flange (frame='flange') or tool centre point (frame='tcp') to
-    `target` (a Pose, or a callable returning one when the move starts)."""
+    `target` (a Pose, or a callable returning one when the move starts). `speed_scale`:
+    fraction of the arm's datasheet limits (default: the arm's own)."""
 
     def __init__(self, name: str, scene, side: str, target: PoseSource, frame: str = "flange",
-                 settings: PlannerSettings = PlannerSettings()):
-        super().__init__(name, scene, [side], settings)
+                 settings: PlannerSettings = PlannerSettings(), speed_scale: float | None = None):
+        super().__init__(name, scene, [side], settings, speed_scale)
         self._target, self.frame = target, frame
 
     def plan(self):
@@ -169,19 +191,15 @@ class MoveBothArms(ArmMotion):
     (they start and arrive at the same moment). `goals`: side -> Pose or joints."""
 
     def __init__(self, name: str, scene, goals: dict[str, Goal], frame: str = "tcp",
-                 settings: PlannerSettings = PlannerSettings()):
-        super().__init__(name, scene, list(goals), settings)
+                 settings: PlannerSettings = PlannerSettings(), speed_scale: float | None = None):
+        super().__init__(name, scene, list(goals), settings, speed_scale)
         self._goals, self.frame = goals, frame
 
     def plan(self):
         start = self.current()
-        joint_goals = []
-        for i, (side, goal) in enumerate(self._goals.items()):
-            q = self._joint_goal(self.arms[i], goal, self.frame, start[6 * i:6 * i + 6])
-            if isinstance(q, str):
-                return q
-            joint_goals.append(q)
-        return self._plan_to(joint_goals)
+        goals = self._joint_goals(self.arms, list(self._goals.values()), self.frame,
+                                  [start[6 * i:6 * i + 6] for i in range(len(self.arms))])
+        return goals if isinstance(goals, str) else self._plan_to(goals)
 
 
 class MoveLinear(ArmMotion):
@@ -195,9 +213,9 @@ class MoveLinear(ArmMotion):
     def __init__(self, name: str, scene, side: str, offset, may_touch: tuple[str, ...] = (),
                  step_m: float = 0.005, speed_scale: float | None = None,
                  settings: PlannerSettings = PlannerSettings()):
-        super().__init__(name, scene, [side], settings)
+        super().__init__(name, scene, [side], settings, speed_scale)
         self._offsets = {side: offset}
-        self.may_touch, self.step_m, self.speed_scale = may_touch, step_m, speed_scale
+        self.may_touch, self.step_m = may_touch, step_m
 
     def plan(self):
         ps = planning_scene(self.scene)
@@ -225,10 +243,7 @@ class MoveLinear(ArmMotion):
         blocked = first_collision(ps.world, self.sides, paths, allowed)
         if blocked:
             return f"straight move of {' and '.join(self.sides)} refused: {blocked}"
-        limits = arm_limits(self.arms)
-        if self.speed_scale is not None:
-            limits = limits.scaled(self.speed_scale / self.arms[0].spec.speed_scale)
-        return time_parametrise_path(np.hstack(paths), limits)
+        return time_parametrise_path(np.hstack(paths), self._limits())
 
 
 class MoveBothLinear(MoveLinear):
@@ -239,6 +254,6 @@ class MoveBothLinear(MoveLinear):
     def __init__(self, name: str, scene, offsets: dict, may_touch: tuple[str, ...] = (),
                  step_m: float = 0.005, speed_scale: float | None = None,
                  settings: PlannerSettings = PlannerSettings()):
-        ArmMotion.__init__(self, name, scene, list(offsets), settings)
+        ArmMotion.__init__(self, name, scene, list(offsets), settings, speed_scale)
         self._offsets = dict(offsets)
-        self.may_touch, self.step_m, self.speed_scale = may_touch, step_m, speed_scale
+        self.may_touch, self.step_m = may_touch, step_m

@@ -1,0 +1,42 @@
+"""pass_towel: the giver's lateral swing carries the hanging towel's edge into the
+receiver's open fingers with both arms still; without the swing (none, or the lateral
+DOF pinned) the receiver catches nothing; the receiver's pinch ends only when it opens."""
+import math
+
+import pytest
+
+from app.trials.batch import run_jobs
+from app.trials.registry import TaskRef
+
+
+@pytest.fixture(scope="module")
+def passes():
+    jobs = [(1, {}), (2, {}), (1, {"lateral_compliance": False}), (1, {"swing_deg": 0.0}),
+            (1, {"receiver_lets_go": True})]
+    records = run_jobs(TaskRef(name="pass_towel"), "pass_towel", jobs, workers=2)
+    return records
+
+
+def test_the_swing_hands_the_towel_over_with_the_arms_still(passes):
+    for record in passes[:2]:
+        assert record.error is None and record.success, record.detail
+        m = record.metrics
+        assert m["receiver_holds"] == 1.0 and m["giver_holds"] == 0.0 and m["transferred_nodes"] >= 1
+        assert m["lowest_node_height_m"] >= 0.10
+        assert math.isfinite(m["max_arm_joint_motion_deg"]) and m["max_arm_joint_motion_deg"] < 0.5
+        assert m["receiver_releases"] == 0.0
+
+
+@pytest.mark.parametrize("index", [2, 3], ids=["lateral DOF pinned", "no swing"])
+def test_without_the_swing_the_receiver_catches_nothing(passes, index):
+    record = passes[index]
+    assert record.error is None and not record.success
+    assert record.metrics["receiver_holds"] == 0.0 and record.metrics["transferred_nodes"] == 0.0
+    assert record.metrics["lowest_node_height_m"] < 0.05          # the giver let go: the towel is down
+
+
+def test_the_receiver_lets_go_only_by_opening(passes):
+    record = passes[4]
+    assert record.error is None and not record.success
+    assert record.metrics["receiver_releases"] == 1.0 and record.metrics["receiver_holds"] == 0.0
+    assert record.metrics["lowest_node_height_m"] < 0.05
