@@ -121,8 +121,7 @@ class FoldTowel(Task):
             ]
         if c["carry_away"]:
             def carry_grasp(side):
-                d = board.folded
-                return d.grasp_points_world[side], d.grasp_points_world[side][:2] - d.edge_midpoints_world[side][:2]
+                return board.folded.grasp(side)
             steps += [
                 clear_the_way("arms back again"),
                 DetectTowel("find the folded towel", scene, key="folded"),

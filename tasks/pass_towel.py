@@ -98,9 +98,7 @@ class PassTowel(Task):
         giver, receiver = scene.grippers[GIVER], scene.grippers[RECEIVER]
 
         def grasp(side):
-            d = board.towel_detection
-            point, edge = d.grasp_points_world[side], d.edge_midpoints_world[side]
-            return point, point[:2] - edge[:2]
+            return board.towel_detection.grasp(side)
 
         # The giver points forward (+x), pads facing along y: the towel hangs from the
         # pinch in the x-z plane and its y_G is world +z, so a positive lateral swing

@@ -91,9 +91,7 @@ class PickTowel(Task):
         board.register_key("towel_detection", access=py_trees.common.Access.READ)
 
         def grasp(side):
-            d = board.towel_detection
-            point, edge = d.grasp_points_world[side], d.edge_midpoints_world[side]
-            return point, point[:2] - edge[:2]
+            return board.towel_detection.grasp(side)
 
         press_m = (c["poke_depth_mm"] + c["vertical_error_mm"]) / 1000
         return py_trees.composites.Sequence("pick towel", memory=True, children=[

@@ -35,6 +35,11 @@ class TowelDetection:
     corners_world: np.ndarray                      # (4, 3) the rectangle's corners, in order, on the surface
     images: dict[str, np.ndarray] = field(default_factory=dict)
 
+    def grasp(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """(grasp point on the surface, inward xy direction from its edge) for 'left' or 'right'."""
+        point = self.grasp_points_world[side]
+        return point, point[:2] - self.edge_midpoints_world[side][:2]
+
 
 def detect_towel(frame: RGBDFrame, inset_m: float = 0.04, keep_images: bool = False) -> TowelDetection | None:
     """None when no towel is in view."""
