@@ -70,7 +70,7 @@ class PassTowel(Task):
         Condition("towel_x", 0.45, 0.40, 0.50, "m", randomise=True, doc="towel centre, world x"),
         Condition("towel_y", 0.0, -0.04, 0.04, "m", randomise=True, doc="towel centre, world y"),
         Condition("towel_yaw_deg", 0.0, -15.0, 15.0, "deg", randomise=True),
-        Condition("in_hand", True, doc="off: the giver's arm carries the edge into the receiver instead"),
+        Condition("in_hand", True, doc="off: the giver's arm lifts the edge into the receiver instead of its fingers"),
         Condition("lateral_compliance", True, doc="off: a limiter pins the lateral DOF from the hand-over on "
                   "(the pick before it needs the compliance, see pick_towel)"),
         Condition("swing_deg", 32.0, 0.0, 35.0, "deg", doc="the giver's lateral swing (the limits are +/-35)"),
