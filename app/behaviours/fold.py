@@ -19,7 +19,7 @@ from app.behaviours.perception import WaitSim
 from app.behaviours.pinch import PINCH_OPEN
 from app.behaviours.poke_pinch import each
 
-CARRY_SPEED = 0.06     # fraction of the arm's limits: the cloth follows without flicking
+CARRY_SPEED = 0.12     # fraction of the arm's limits (0.06 folded no better, seeds 0-3; 0.2 worse)
 OPEN_WAIT_S = 0.5
 RISE_AFTER_M = 0.08
 ARC_POINTS = 12
