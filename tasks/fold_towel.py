@@ -43,6 +43,7 @@ MAX_DRIFT_M = 0.03
 MAX_PASS_THROUGH = 0.05
 LAYER_SEPARATION_M = (0.002, 0.025)
 MIN_CARRY_HEIGHT_M = 0.10
+ONE_HAND_CARRY_SPEED = 0.06     # one pinch drags two layers: at 0.12 it slid and pulled the towel 23 cm
 FOLD_MARGIN_M = 0.003            # the cloth's collision margin: layers rest 2 x this apart (DESIGN §4)
 
 
@@ -115,7 +116,8 @@ class FoldTowel(Task):
                 DetectTowel("look again", scene, key="folded_once"),
                 poke_and_pinch(scene, ("right",), grasp_of(second_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M,
                                name="pinch the right half"),
-                carry_and_lay(scene, ("right",), second_fold, lift, release, name="fold right onto left"),
+                carry_and_lay(scene, ("right",), second_fold, lift, release, name="fold right onto left",
+                              speed=ONE_HAND_CARRY_SPEED),
                 WaitSim("towel settles again", scene.world, SETTLE_S),
                 self._snapshot(scene, "fold 2"),
             ]
