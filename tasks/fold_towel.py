@@ -23,16 +23,14 @@ import py_trees
 from app.behaviours import DetectTowel, MoveBothArms, MoveLinear, WaitSim
 from app.behaviours.fold import carry_and_lay, edge_fold
 from app.behaviours.in_hand import Do
-from app.behaviours.poke_pinch import poke_and_pinch
-from app.sim.camera import CameraConfig
+from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
 from app.sim.cloth_metrics import FoldMetrics, fold_metrics
-from app.sim.scene import SceneConfig, TableConfig
+from app.sim.scene import TableConfig
 from app.sim.towel import TowelConfig
 from app.task_api import Condition, Task, Verdict
+from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config
 
 SIDES = ("left", "right")
-APPROACH_ANGLE_DEG = 45.0
-PRESS_M = 0.025                  # below the detected surface, as pick_towel's poke
 GRASP_SPREAD_M = 0.08            # the two grasps on the moving edge, each side of its middle
 INSET_M = 0.04
 GATHERED_M = 0.02               # cloth the pinch folds between its pads no longer reaches the fold (tuned: 0 and 0.05 scored lower)
@@ -51,28 +49,23 @@ class FoldTowel(Task):
     name = "fold_towel"
     description = "Both grippers fold the towel in half, one folds it again, one carries it away (Fig. 11)."
     conditions = (
-        Condition("towel_x", 0.45, 0.42, 0.48, "m", randomise=True, doc="towel centre, world x"),
-        Condition("towel_y", 0.0, -0.03, 0.03, "m", randomise=True, doc="towel centre, world y"),
-        Condition("towel_yaw_deg", 0.0, -10.0, 10.0, "deg", randomise=True),
+        *towel_pose_conditions(x=(0.42, 0.48), y=(-0.03, 0.03), yaw_deg=10.0),
         Condition("folds", 2, 1, 2, doc="1: fold in half with both grippers; 2: then fold again with one"),
         Condition("carry_away", True, doc="finally one gripper picks the folded towel and lifts it away"),
         Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm", doc="height of the carry's arc"),
         Condition("release_height_mm", 0.0, 0.0, 150.0, "mm",
                   doc="the fingers open this far above the towel's surface (0: on the cloth)"),
         Condition("self_collision", True, doc="towel self-collision; off: its layers sink into each other"),
-        Condition("camera_noise_mm", 11.0, 0.0, 20.0, "mm", doc="depth noise (Azure Kinect ~11 mm)"),
+        CAMERA_NOISE,
     )
     time_limit_s = 90.0
 
     def scene_config(self, c):
         # Folding needs self-collision and damping along the springs only; a table the
         # cloth grips (mu 0.5 against it) keeps the stationary half in place (DESIGN §4).
-        towel = TowelConfig(centre_xy=(c["towel_x"], c["towel_y"]), yaw_rad=np.radians(c["towel_yaw_deg"]),
-                            self_collision=c["self_collision"], damping_all_directions=False,
+        towel = TowelConfig(self_collision=c["self_collision"], damping_all_directions=False,
                             collision_margin_m=FOLD_MARGIN_M)
-        camera = CameraConfig(depth_noise_std_m=c["camera_noise_mm"] / 1000)
-        table = dataclasses.replace(TableConfig(), friction=1.0)
-        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera, table=table)
+        return towel_scene_config(c, towel, table=dataclasses.replace(TableConfig(), friction=1.0))
 
     def setup(self, ctx):
         self.snapshots = {"flat": ctx.scene.towel.node_positions()}
@@ -96,8 +89,11 @@ class FoldTowel(Task):
         def second_fold():
             return edge_fold(board.folded_once.corners_world, (0.0, 1.0), {"right": 0.0}, INSET_M, GATHERED_M)
 
-        def grasp_of(fold):
-            return lambda side: (fold().grasps[side], fold().inward)
+        def grasp_of(fold_for):
+            def grasp(side):
+                fold = fold_for()
+                return fold.grasps[side], fold.inward
+            return grasp
 
         steps = [
             DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
@@ -122,13 +118,11 @@ class FoldTowel(Task):
                 self._snapshot(scene, "fold 2"),
             ]
         if c["carry_away"]:
-            def carry_grasp(side):
-                return board.folded.grasp(side)
             steps += [
                 clear_the_way("arms back again"),
                 DetectTowel("find the folded towel", scene, key="folded"),
-                poke_and_pinch(scene, ("left",), carry_grasp, APPROACH_ANGLE_DEG, lambda side: PRESS_M,
-                               name="pinch the folded towel"),
+                poke_and_pinch(scene, ("left",), lambda side: board.folded.grasp(side), APPROACH_ANGLE_DEG,
+                               lambda side: PRESS_M, name="pinch the folded towel"),
                 MoveLinear("carry away", scene, "left", (0.0, 0.0, CARRY_LIFT_M), may_touch=("table",),
                            speed_scale=0.15),
                 WaitSim("hold up", scene.world, 1.0),

@@ -22,29 +22,22 @@ receiver holds a towel layer (the pinch model's `holding`), the giver holds noth
 the towel's lowest node >= MIN_HEIGHT_M above the table, and (in-hand) no arm joint
 moved more than MAX_ARM_MOTION_DEG from the hand-over pose until the end.
 """
-import dataclasses
 import math
 
 import numpy as np
 import py_trees
 
-from app.behaviours import DetectTowel, MoveBothArms, MoveBothLinear, MoveLinear, RampAbAd, SetGripperMode, WaitSim
+from app.behaviours import DetectTowel, MoveBothArms, MoveLinear, SetGripperMode, WaitSim
 from app.behaviours.in_hand import Do, StillnessWatch, SwingLateral
-from app.behaviours.pinch import PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, PINCH_SETTLE_S, PINCH_SQUEEZE
-from app.behaviours.poke_pinch import poke_and_pinch
-from app.gripper.modes import AbAd, Holding
-from app.sim.camera import CameraConfig
-from app.sim.scene import SceneConfig
-from app.sim.towel import TowelConfig
+from app.behaviours.pinch import PINCH_OPEN, PINCH_SQUEEZE
+from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, close_pinch, lift_together, poke_and_pinch
+from app.gripper.modes import AbAd
 from app.spatial import Pose, matrix_to_quat
 from app.task_api import Condition, Task, Verdict
+from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config
 
 GIVER, RECEIVER = "right", "left"
 SIDES = (GIVER, RECEIVER)
-APPROACH_ANGLE_DEG = 45.0
-PRESS_M = 0.025
-LIFT_M = 0.25                      # as pick_towel: the towel hangs between the two pinches
-LIFT_SPREAD_M = 0.02
 HANDOVER_PINCH = np.array([0.42, -0.03, 1.20])   # the giver's pinch point: the towel hangs ~0.3 m below it
 PINCH_REACH_M = 0.012                            # tool centre -> the fingertips' pinch point, along the approach
 FINGER_REACH_M = 0.104                           # lateral axis -> pinch point (roll_ball measured 43 mm at 25 deg)
@@ -67,24 +60,20 @@ class PassTowel(Task):
     name = "pass_towel"
     description = "The right gripper hands the hanging towel to the left by swinging its fingers, arms still."
     conditions = (
-        Condition("towel_x", 0.45, 0.40, 0.50, "m", randomise=True, doc="towel centre, world x"),
-        Condition("towel_y", 0.0, -0.04, 0.04, "m", randomise=True, doc="towel centre, world y"),
-        Condition("towel_yaw_deg", 0.0, -15.0, 15.0, "deg", randomise=True),
+        *towel_pose_conditions(),
         Condition("in_hand", True, doc="off: the giver's arm lifts the edge into the receiver instead of its fingers"),
         Condition("lateral_compliance", True, doc="off: a limiter pins the lateral DOF from the hand-over on "
                   "(the pick before it needs the compliance, see pick_towel)"),
         Condition("swing_deg", 32.0, 0.0, 35.0, "deg", doc="the giver's lateral swing (the limits are +/-35)"),
         Condition("handover_gap_mm", 10.0, 0.0, 80.0, "mm", doc="the receiver's gap beyond the giver's fingertips, along x"),
         Condition("receiver_rise_mm", 40.0, 0.0, 100.0, "mm", doc="the receiver's gap above the giver's pinch"),
-        Condition("camera_noise_mm", 11.0, 0.0, 20.0, "mm", doc="depth noise (Azure Kinect ~11 mm)"),
+        CAMERA_NOISE,
         Condition("receiver_lets_go", False, doc="finally the receiver opens too: its pinch ends and the towel drops"),
     )
     time_limit_s = 45.0
 
     def scene_config(self, c):
-        towel = TowelConfig(centre_xy=(c["towel_x"], c["towel_y"]), yaw_rad=np.radians(c["towel_yaw_deg"]))
-        camera = CameraConfig(depth_noise_std_m=c["camera_noise_mm"] / 1000)
-        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera)
+        return towel_scene_config(c)
 
     def setup(self, ctx):
         scene = ctx.scene
@@ -96,9 +85,6 @@ class PassTowel(Task):
         board = py_trees.blackboard.Client(name="pass_towel")
         board.register_key("towel_detection", access=py_trees.common.Access.READ)
         giver, receiver = scene.grippers[GIVER], scene.grippers[RECEIVER]
-
-        def grasp(side):
-            return board.towel_detection.grasp(side)
 
         # The giver points forward (+x), pads facing along y: the towel hangs from the
         # pinch in the x-z plane and its y_G is world +z, so a positive lateral swing
@@ -130,19 +116,16 @@ class PassTowel(Task):
             swung, release = PINCH_SQUEEZE, PINCH_OPEN
         steps = [
             DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
-            poke_and_pinch(scene, SIDES, grasp, APPROACH_ANGLE_DEG, lambda side: PRESS_M),
-            MoveBothLinear("lift", scene, {GIVER: (0.0, -LIFT_SPREAD_M, LIFT_M), RECEIVER: (0.0, LIFT_SPREAD_M, LIFT_M)},
-                           may_touch=("table",), speed_scale=0.15),
+            poke_and_pinch(scene, SIDES, lambda side: board.towel_detection.grasp(side), APPROACH_ANGLE_DEG,
+                           lambda side: PRESS_M),
+            lift_together(scene, SIDES),
             SetGripperMode("receiver lets go", receiver, PINCH_OPEN),
             WaitSim("towel hangs from the giver", scene.world, 1.0),
             MoveBothArms("to the hand-over", scene, poses, frame="tcp", speed_scale=HANDOVER_SPEED),
             WaitSim("towel stops swinging", scene.world, 1.0),
             Do("arms still from here", start_pass),
             move_edge,
-            RampAbAd("receiver pinches", receiver, PINCH_OPEN, PINCH_CLOSED, PINCH_CLOSE_S),
-            SetGripperMode("receiver squeezes", receiver, PINCH_SQUEEZE),
-            WaitSim("receiver's fingers close", scene.world, PINCH_SETTLE_S),
-            SetGripperMode("receiver holds", receiver, Holding()),
+            *close_pinch(scene, (RECEIVER,), prefix="receiver "),
             SetGripperMode("giver holds still", giver, swung),
             SetGripperMode("giver opens", giver, release),
             WaitSim("towel hangs from the receiver", scene.world, 1.0),

@@ -13,24 +13,19 @@ towel node at least 5 cm above the table after the hold, and no jam: the
 gripper-table force never above TABLE_FORCE_LIMIT_N (the damage threshold) and the
 palm never on the table.
 """
-import dataclasses
-
 import numpy as np
 import py_trees
 
-from app.behaviours import DetectTowel, MoveBothLinear, WaitSim
+from app.behaviours import DetectTowel, WaitSim
 from app.behaviours.pinch import pinch_point
-from app.behaviours.poke_pinch import poke_and_pinch
+from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, lift_together, poke_and_pinch
 from app.gripper.layer_pinch import PinchRule
-from app.sim.camera import CameraConfig
 from app.sim.contact_monitor import ContactMonitor
-from app.sim.scene import SceneConfig
 from app.sim.towel import TowelConfig
 from app.task_api import Condition, Task, Verdict
+from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config
 
 SIDES = ("left", "right")
-LIFT_M = 0.25                    # the towel hangs ~15 cm below two edge midpoints
-LIFT_SPREAD_M = 0.02             # each arm also moves this far outward: wrists clear, towel taut
 HOLD_S = 1.0
 TABLE_FORCE_LIMIT_N = 40.0       # gripper-table contact force that would damage pads or table
 MIN_LIFT_M = 0.05
@@ -41,13 +36,11 @@ class PickTowel(Task):
     name = "pick_towel"
     description = "Both grippers poke-and-pinch the towel's edge midpoints and lift it."
     conditions = (
-        Condition("towel_x", 0.45, 0.40, 0.50, "m", randomise=True, doc="towel centre, world x"),
-        Condition("towel_y", 0.0, -0.04, 0.04, "m", randomise=True, doc="towel centre, world y"),
-        Condition("towel_yaw_deg", 0.0, -15.0, 15.0, "deg", randomise=True),
-        Condition("approach_angle_deg", 45.0, 0.0, 60.0, "deg", doc="gripper tilt from vertical"),
+        *towel_pose_conditions(),
+        Condition("approach_angle_deg", APPROACH_ANGLE_DEG, 0.0, 60.0, "deg", doc="gripper tilt from vertical"),
         Condition("vertical_error_mm", 0.0, -60.0, 15.0, "mm", doc="extra press beyond the nominal target"),
-        Condition("poke_depth_mm", 25.0, 20.0, 30.0, "mm", doc="nominal target below the detected surface"),
-        Condition("camera_noise_mm", 11.0, 0.0, 20.0, "mm", doc="depth noise (Azure Kinect ~11 mm)"),
+        Condition("poke_depth_mm", 1000 * PRESS_M, 20.0, 30.0, "mm", doc="nominal target below the detected surface"),
+        CAMERA_NOISE,
         Condition("lateral_compliance", True, doc="off: the lateral DOF is pinned by a limiter"),
         Condition("pad_friction_swap", True, doc="a pad pressed through the towel onto the table takes the "
                   "towel's friction (see app/gripper/layer_pinch.py); off: the pad's own"),
@@ -59,12 +52,10 @@ class PickTowel(Task):
     def scene_config(self, c):
         default = TowelConfig()
         scale = c["towel_mass_kg"] / default.mass_kg
-        towel = TowelConfig(centre_xy=(c["towel_x"], c["towel_y"]), yaw_rad=np.radians(c["towel_yaw_deg"]),
-                            mass_kg=c["towel_mass_kg"], spring_stiffness=default.spring_stiffness * scale,
+        towel = TowelConfig(mass_kg=c["towel_mass_kg"], spring_stiffness=default.spring_stiffness * scale,
                             spring_damping=default.spring_damping * scale)
-        camera = CameraConfig(depth_noise_std_m=c["camera_noise_mm"] / 1000)
         rule = PinchRule(pad_friction_through_towel=c["pad_friction_swap"])
-        return dataclasses.replace(SceneConfig(), towel=towel, camera=camera, pinch_rule=rule)
+        return towel_scene_config(c, towel, pinch_rule=rule)
 
     def setup(self, ctx):
         scene = ctx.scene
@@ -97,8 +88,7 @@ class PickTowel(Task):
         return py_trees.composites.Sequence("pick towel", memory=True, children=[
             DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
             poke_and_pinch(scene, SIDES, grasp, c["approach_angle_deg"], lambda side: press_m),
-            MoveBothLinear("lift", scene, {"left": (0.0, LIFT_SPREAD_M, LIFT_M), "right": (0.0, -LIFT_SPREAD_M, LIFT_M)},
-                           may_touch=("table",), speed_scale=0.15),
+            lift_together(scene),
             WaitSim("hold up", scene.world, HOLD_S),
         ])
 

@@ -65,10 +65,10 @@ def edge_fold(corners_world: np.ndarray, direction_xy, along_m: dict[str, float]
 
 def fold_arc(fold: EdgeFold, lift_m: float, release_height_m: float, points: int = ARC_POINTS) -> np.ndarray:
     """(points, 3) offsets from the pinch along half an ellipse over the fold line:
-    `lift_m` high at the top (at most half the carry), ending `release_height_m` above the start over the
-    grasp's mirror image. It starts straight up and never strays farther from the
-    fold line than the grasp was, so the cloth between
-    the grasp and the fold stays slack and does not drag the half that stays."""
+    `lift_m` high at the top (at most half the carry), ending `release_height_m` above
+    the start, over the grasp's mirror image. It starts straight up and never strays
+    farther from the fold line than the grasp was, so the cloth between the grasp and
+    the fold stays slack and does not drag the half that stays."""
     theta = np.linspace(0.0, np.pi, points + 1)[1:]
     radius = fold.carry_m / 2
     horizontal = radius * (1 - np.cos(theta))
@@ -84,10 +84,11 @@ def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, releas
     def arc():
         return fold_arc(fold_for(), lift_m, release_height_m)
 
-    def move(label, offset, speed):
+    def move(label, offset, speed_scale):
         if len(sides) == 2:
-            return MoveBothLinear(label, scene, {s: offset for s in sides}, may_touch=("table",), speed_scale=speed)
-        return MoveLinear(label, scene, sides[0], offset, may_touch=("table",), speed_scale=speed)
+            return MoveBothLinear(label, scene, {s: offset for s in sides}, may_touch=("table",),
+                                  speed_scale=speed_scale)
+        return MoveLinear(label, scene, sides[0], offset, may_touch=("table",), speed_scale=speed_scale)
 
     grippers = scene.grippers
     return py_trees.composites.Sequence(name, memory=True, children=[

@@ -23,6 +23,11 @@ from app.gripper.modes import Holding
 
 PRE_POKE_HEIGHT_M = 0.06
 POKE_SPEED = 0.08   # fraction of the arm's datasheet limits: a slow, careful press
+APPROACH_ANGLE_DEG = 45.0   # the paper's default gripper tilt (Fig. 13)
+PRESS_M = 0.025             # tool centre below the detected surface: the nominal 25 mm poke depth
+LIFT_M = 0.25               # a towel held at two edge midpoints hangs ~15 cm below them
+LIFT_SPREAD_M = 0.02
+LIFT_SPEED = 0.15
 
 # side -> (point on the towel's surface, world; inward direction, xy: from the edge into the towel)
 GraspFor = Callable[[str], tuple[np.ndarray, np.ndarray]]
@@ -63,8 +68,26 @@ def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_
         each("open to pinch", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         above,
         poke,
-        each("pinch", sides, lambda s: RampAbAd(f"pinch {s}", grippers[s], PINCH_OPEN, PINCH_CLOSED, PINCH_CLOSE_S)),
-        each("squeeze", sides, lambda s: SetGripperMode(f"squeeze {s}", grippers[s], PINCH_SQUEEZE)),
-        WaitSim("fingers close", scene.world, PINCH_SETTLE_S),
-        each("hold", sides, lambda s: SetGripperMode(f"hold {s}", grippers[s], Holding())),
+        *close_pinch(scene, sides),
     ])
+
+
+def close_pinch(scene, sides: tuple[str, ...], prefix: str = "") -> list[py_trees.behaviour.Behaviour]:
+    """From open in the pinch configuration: the slow Ab/Ad close, the squeeze, Holding."""
+    grippers = scene.grippers
+    return [
+        each(f"{prefix}pinch", sides,
+             lambda s: RampAbAd(f"{prefix}pinch {s}", grippers[s], PINCH_OPEN, PINCH_CLOSED, PINCH_CLOSE_S)),
+        each(f"{prefix}squeeze", sides, lambda s: SetGripperMode(f"{prefix}squeeze {s}", grippers[s], PINCH_SQUEEZE)),
+        WaitSim(f"{prefix}fingers close", scene.world, PINCH_SETTLE_S),
+        each(f"{prefix}hold", sides, lambda s: SetGripperMode(f"{prefix}hold {s}", grippers[s], Holding())),
+    ]
+
+
+def lift_together(scene, sides=("left", "right"), lift_m: float = LIFT_M,
+                  spread_m: float = LIFT_SPREAD_M) -> MoveBothLinear:
+    """Both arms up by `lift_m` together, each also `spread_m` outward (wrists clear,
+    towel taut). `sides` orders the arms in the joint motion, as the caller's pinch did."""
+    outward = {"left": spread_m, "right": -spread_m}
+    return MoveBothLinear("lift", scene, {s: (0.0, outward[s], lift_m) for s in sides},
+                          may_touch=("table",), speed_scale=LIFT_SPEED)
