@@ -23,6 +23,7 @@ from app.gripper.params import GripperParams
 from app.gripper.urdf import arm_with_gripper_urdf
 from app.sim.camera import CameraConfig, RGBDCamera
 from app.sim.towel import Towel, TowelConfig
+from app.sim.towel_rest import RestRule, TowelRest
 from app.sim.world import World
 from app.spatial import Pose, rpy_to_quat
 
@@ -66,6 +67,7 @@ class SceneConfig:
     show_bellows: bool = True  # the paper's five-sphere bellows, when someone watches (GUI, video)
     towel: TowelConfig | None = None  # a towel on the table, settled before the task starts
     pinch_rule: PinchRule = PinchRule()  # the towel pinch's thresholds (app/gripper/layer_pinch.py)
+    towel_rest: RestRule | None = RestRule()  # a still towel with nothing near sleeps (None: never)
     camera: CameraConfig = CameraConfig()
 
 
@@ -84,6 +86,7 @@ class Scene:
     planning: object = None  # planners.planning_scene.PlanningScene, built on first use
     towel: Towel | None = None
     towel_grasp: LayerPinch | None = None  # the towel pinch, part of the simulated physics
+    towel_rest: TowelRest | None = None
     dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
     prop_names: dict[int, str] = field(default_factory=dict)   # body -> name used by planning (may_touch)
     # Small free bodies the planner ignores, as it does the towel (a cup's liquid), still watched.
@@ -181,6 +184,10 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
         if grippers:
             scene.towel_grasp = LayerPinch(scene.towel, grippers, table, config.pinch_rule)
             world.add_period_hook(scene.towel_grasp.update)
+        if config.towel_rest is not None:
+            scene.towel_rest = TowelRest(scene.towel, scene.static_bodies(), world.config.control_dt,
+                                         config.towel_rest)
+            world.add_period_hook(scene.towel_rest.update)
         world.run_for(config.towel.settle_s)
         # Ground truth for perception: the edge midpoints where the towel came to rest.
         scene.towel.initial_edge_midpoints = scene.towel.edge_midpoints()
