@@ -34,6 +34,9 @@ class RobotModel:
     all_joints: list[int]                # every movable joint (fingers too)
     gripper_links: set[int] = field(default_factory=set)
     fixed_links: set[int] = field(default_factory=set)   # moved by no joint (base, mounting)
+    urdf: str = ""
+    base: Pose | None = None
+    flags: int = 0
 
 
 @dataclass
@@ -55,6 +58,9 @@ class CollisionWorld:
         self.attachments: dict[str, Attachment] = {}
         self.checks = 0
         self.last_hits: list[tuple] = []  # contacts that made the last check fail
+        # What other checkers need to mirror this one (planners/fast_collision.py):
+        self.obstacle_shapes: dict[str, list[tuple]] = {}  # name -> [(GEOM_*, dims, local pos, local orn)]
+        self.disabled_pairs: set[tuple] = set()            # (body, link, body, link) switched off for good
 
     # --- building -------------------------------------------------------------------
     def add_robot(self, name: str, urdf: str, base: Pose, joint_names: list[str],
@@ -70,11 +76,11 @@ class CollisionWorld:
             if i[2] == p.JOINT_FIXED and i[16] in fixed:
                 fixed.add(i[0])
         robot = RobotModel(name, body, [by_name[n] for n in joint_names],
-                           [i[0] for i in infos if i[2] != p.JOINT_FIXED], gripper, fixed)
+                           [i[0] for i in infos if i[2] != p.JOINT_FIXED], gripper, fixed, urdf, base, flags)
         for a in gripper:  # fingers, pads and palm may touch each other
             for b in gripper:
                 if a < b:
-                    p.setCollisionFilterPair(body, body, a, b, 0, physicsClientId=cid)
+                    self.disable_pair(body, a, body, b)
         self.robots[name] = robot
         return robot
 
@@ -100,7 +106,12 @@ class CollisionWorld:
         # The base pose is the centre of mass; shape frames are given relative to it.
         body = p.createMultiBody(0, col, -1, pos, orn, physicsClientId=self.cid)
         self.obstacles[name] = body
+        self.obstacle_shapes[name] = [(s[2], tuple(s[3]), tuple(s[5]), tuple(s[6])) for s in shapes]
         return body
+
+    def disable_pair(self, body_a: int, link_a: int, body_b: int, link_b: int) -> None:
+        p.setCollisionFilterPair(body_a, body_b, link_a, link_b, 0, physicsClientId=self.cid)
+        self.disabled_pairs.add((body_a, link_a, body_b, link_b))
 
     def move_obstacle(self, name: str, pose: Pose) -> None:
         p.resetBasePositionAndOrientation(self.obstacles[name], pose.position, pose.orientation,
@@ -121,7 +132,7 @@ class CollisionWorld:
             mounting = ((c[1] in robots and c[3] in robots[c[1]].fixed_links)
                         or (c[2] in robots and c[4] in robots[c[2]].fixed_links))
             if both_robots or mounting:
-                p.setCollisionFilterPair(c[1], c[2], c[3], c[4], 0, physicsClientId=cid)
+                self.disable_pair(c[1], c[3], c[2], c[4])
                 allowed.append((c[1], c[3], c[2], c[4]))
         return allowed
 
@@ -149,8 +160,10 @@ class CollisionWorld:
     def set_joints(self, robot: str, q, which: str = "planned") -> None:
         r = self.robots[robot]
         joints = r.joints if which == "planned" else r.all_joints
-        for j, v in zip(joints, q):
-            p.resetJointState(r.body, j, float(v), physicsClientId=self.cid)
+        # One call: each resetJointState redoes the whole body's kinematics (6 calls
+        # cost 3x this one, measured).
+        n = min(len(joints), len(q))
+        p.resetJointStatesMultiDof(r.body, joints[:n], [[float(v)] for v in q[:n]], physicsClientId=self.cid)
 
     def _carry_attachments(self) -> None:
         cid = self.cid

@@ -28,6 +28,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from planners.collision import CollisionWorld
+from app.profiling import timed
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
@@ -55,6 +56,7 @@ class PlannerSettings:
     dense_step_rad: float = 0.002    # the final re-check (see the module docstring)
     simplify_steps: int = 100        # shortcut attempts per simplification pass
     try_direct: bool = True          # a straight edge that checks clear needs no planner
+    checker: str = "fast"            # the search's checker when one is given: fast | exact (see plan_joint_path)
 
 
 def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
@@ -74,18 +76,23 @@ def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset(
 
 
 def describe_collision(world: CollisionWorld) -> str:
-    """The first contact that made the world's last check fail, in words."""
+    """The deepest contact that made the world's last check fail, in words."""
     hits = world.last_hits
     if not hits:
         return "no contact"
     names = {r.body: r.name for r in world.robots.values()} | {b: n for n, b in world.obstacles.items()}
-    a, la, b, lb, d = hits[0]
+    a, la, b, lb, d = min(hits, key=lambda h: h[4])
     return f"{names.get(a, a)} {world.link_name(a, la)} touches {names.get(b, b)} {world.link_name(b, lb)} " \
            f"({d * 1000:.1f} mm)"
 
 
+@timed("planning")
 def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower, upper,
-                    settings: PlannerSettings = PlannerSettings(), allowed=frozenset()) -> PlanResult:
+                    settings: PlannerSettings = PlannerSettings(), allowed=frozenset(), checker=None) -> PlanResult:
+    """`checker` (planners/fast_collision.py), when given and `settings.checker` is
+    "fast", answers OMPL's validity queries; start, goal, the direct edge and the
+    final dense re-check stay with the exact `world`. It is more cautious than the
+    exact world, so where it rejects the start or goal the search uses the world."""
     t0 = time.perf_counter()
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
@@ -111,8 +118,12 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
         bounds.setHigh(i, float(high[i]))
     space.setBounds(bounds)
     setup = og.SimpleSetup(space)
+    search = world
+    if (checker is not None and settings.checker == "fast" and checker.usable
+            and checker.is_valid(split(robots, start), allowed) and checker.is_valid(split(robots, goal), allowed)):
+        search = checker
     setup.setStateValidityChecker(
-        lambda s: world.is_valid(split(robots, np.array([s[i] for i in range(dof)])), allowed))
+        lambda s: search.is_valid(split(robots, np.array([s[i] for i in range(dof)])), allowed))
     info = setup.getSpaceInformation()
     info.setStateValidityCheckingResolution(settings.edge_step_rad / space.getMaximumExtent())
     # Any path meets an infinite cost threshold: every planner, the optimising ones

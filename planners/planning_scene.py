@@ -1,5 +1,6 @@
 """The planning view of an app scene: its arms (with grippers), table, torso, floor
-and rigid props in a `CollisionWorld`, kept in step with the simulation.
+and rigid props in a `CollisionWorld`, kept in step with the simulation, and its
+fast mirror for planners' searches (`fast`, planners/fast_collision.py).
 
 `sync()` copies the simulated joint angles (arms and fingers) and prop poses into
 the collision world; a plan then moves only the joints it plans. The towel is not
@@ -13,6 +14,7 @@ import pybullet as p
 
 from app.arm.arm import ARM_LOAD_FLAGS
 from planners.collision import ANY_LINK, CollisionWorld
+from planners.fast_collision import FastChecker
 
 GRIPPER_LINK_PREFIXES = ("palm", "a_", "b_")
 
@@ -34,10 +36,18 @@ class PlanningScene:
         for name, arm in scene.arms.items():
             self.world.set_joints(name, scene.home[name])
         self.world.allow_reference_contacts()
+        self.fast = FastChecker(self.world)
 
     def add_prop(self, name: str, sim_body: int) -> None:
         self._props[name] = sim_body
         self.world.add_obstacle_copy(name, self.scene.world.cid, sim_body)
+        if hasattr(self, "fast"):
+            self.fast.add_obstacle(name)
+
+    def set_joints(self, arm: str, q) -> None:
+        """Put an arm's planned joints at `q` in both checkers."""
+        self.world.set_joints(arm, q)
+        self.fast.set_joints(arm, q)
 
     def sync(self) -> None:
         """Copy the simulated robot joints (fingers included) and prop poses."""
@@ -45,10 +55,13 @@ class PlanningScene:
         for name, arm in self.scene.arms.items():
             robot = self.world.robots[name]
             states = p.getJointStates(arm.body, robot.all_joints, physicsClientId=sim)
-            self.world.set_joints(name, [s[0] for s in states], which="all")
+            q = [s[0] for s in states]
+            self.world.set_joints(name, q, which="all")
+            self.fast.set_joints(name, q, which="all")
         for name, body in self._props.items():
             pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=sim)
             p.resetBasePositionAndOrientation(self.world.obstacles[name], pos, orn, physicsClientId=self.world.cid)
+            self.fast.move_obstacle(name, pos, orn)
 
     def attach_held(self, prop_name: str, arm: str) -> None:
         self.world.attach(prop_name, prop_name, arm, self.scene.arms[arm].flange_link)

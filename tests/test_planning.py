@@ -60,7 +60,7 @@ def plan(scene, ps, goal, **settings):
 def test_goal_in_collision_fails_at_once_with_the_reason(setup):
     scene, ps = setup
     t0 = time.perf_counter()
-    result = plan(scene, ps, np.array([0.0, 1.2, -0.5, 0.0, 0.0, 0.0]))  # down through the table
+    result = plan(scene, ps, np.array([0.0, 0.8, -0.5, 0.0, 0.0, 0.0]))  # down through the table (only)
     assert result.status == "goal_in_collision" and "table" in result.message
     assert time.perf_counter() - t0 < 0.1
 

@@ -135,12 +135,12 @@ class ArmMotion(py_trees.behaviour.Behaviour):
         return limits
 
     def _plan_to(self, goals: list[np.ndarray]):
-        world = planning_scene(self.scene).world
+        ps = planning_scene(self.scene)
         start = self.current()
         goal = np.concatenate(goals)
         lower = np.concatenate([a.lower for a in self.arms])
         upper = np.concatenate([a.upper for a in self.arms])
-        result = plan_joint_path(world, self.sides, start, goal, lower, upper, self.settings)
+        result = plan_joint_path(ps.world, self.sides, start, goal, lower, upper, self.settings, checker=ps.fast)
         self.last_plan = result
         if not result.ok:
             return result.message

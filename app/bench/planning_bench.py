@@ -10,6 +10,9 @@ the budget, median and 95th-percentile plan time, median joint-space path length
 and the fraction of returned paths that pass a dense re-check (1 mrad steps, no
 contact anywhere; it must be 1.0). Also: collision checks per second along edges, ruckig time
 per segment, and the joint tracking error when planned paths are executed.
+Each planner runs once per checker on the same queries: `exact` searches with the
+PyBullet `CollisionWorld`, `fast` with its Pinocchio/coal mirror
+(planners/fast_collision.py); both re-check the final path in the exact world.
 """
 from __future__ import annotations
 
@@ -80,7 +83,7 @@ def _scene(cluttered: bool):
             body = p.createMultiBody(0, shape, -1, [x, y, scene.table_top_z + half[2]], physicsClientId=world.cid)
             ps.add_prop(f"box{i}", body)
     ps.sync()
-    ps.world.set_joints("right", scene.home["right"])
+    ps.set_joints("right", scene.home["right"])
     return world, scene, ps
 
 
@@ -93,34 +96,28 @@ def _stats(results, dense_ok, lengths) -> dict:
             "dense_valid_fraction": (sum(dense_ok) / len(dense_ok)) if dense_ok else None}
 
 
-def run_planning_bench(queries: int = 54, planners=tuple(PLANNERS), budget_s: float = 2.0) -> dict:
+CHECKERS = ("exact", "fast")
+
+
+def run_planning_bench(queries: int = 54, planners=tuple(PLANNERS), budget_s: float = 2.0,
+                       checkers=CHECKERS) -> dict:
     per_family = {"single_arm": queries // 3, "cluttered": queries // 3, "dual_arm": queries - 2 * (queries // 3)}
-    out = {"queries": sum(per_family.values()), "budget_s": budget_s, "planners": {}}
+    out = {"queries": sum(per_family.values()), "budget_s": budget_s, "checkers": list(checkers), "planners": {}}
     scenes = {"open": _scene(False), "cluttered": _scene(True)}
     query_sets = {}
     for family, n in per_family.items():
         _, scene, ps = scenes["cluttered" if family == "cluttered" else "open"]
         query_sets[family] = make_queries(scene, ps, family, n, seed=len(query_sets))
     for name in planners:
-        out["planners"][name] = {}
-        for family, qs in query_sets.items():
-            _, scene, ps = scenes["cluttered" if family == "cluttered" else "open"]
-            seed_everything(0)
-            results, dense_ok, lengths = [], [], []
-            for robots, start, goal in qs:
-                lower = np.concatenate([scene.arms[r].lower for r in robots])
-                upper = np.concatenate([scene.arms[r].upper for r in robots])
-                if robots == ["left"]:
-                    ps.world.set_joints("right", scene.home["right"])
-                r = plan_joint_path(ps.world, robots, start, goal, lower, upper,
-                                    PlannerSettings(planner=name, time_budget_s=budget_s, try_direct=False))
-                results.append(r)
-                if r.ok:
-                    dense_ok.append(path_valid(ps.world, robots, r.path, step_rad=0.001, margin_m=0.0))
-                    lengths.append(float(np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1))))
-            out["planners"][name][family] = _stats(results, dense_ok, lengths)
+        for checker in checkers:
+            label = f"{name}/{checker}"
+            out["planners"][label] = {}
+            for family, qs in query_sets.items():
+                _, scene, ps = scenes["cluttered" if family == "cluttered" else "open"]
+                out["planners"][label][family] = _run_family(scene, ps, qs, PlannerSettings(
+                    planner=name, time_budget_s=budget_s, try_direct=False, checker=checker))
     _, scene, ps = scenes["open"]
-    out["checks_per_s"] = _check_rate(scene, ps)
+    out["checks_per_s"] = {"exact": _check_rate(scene, ps.world), "fast": _check_rate(scene, ps.fast)}
     out["ruckig_us_per_segment"] = _ruckig_rate(scene)
     out["tracking_error_deg"] = _tracking_error(scene, query_sets["single_arm"][:5])
     for world, _, _ in scenes.values():
@@ -128,14 +125,30 @@ def run_planning_bench(queries: int = 54, planners=tuple(PLANNERS), budget_s: fl
     return out
 
 
-def _check_rate(scene, ps, seconds: float = 1.0) -> float:
+def _run_family(scene, ps, queries, settings: PlannerSettings) -> dict:
+    seed_everything(0)
+    results, dense_ok, lengths = [], [], []
+    for robots, start, goal in queries:
+        lower = np.concatenate([scene.arms[r].lower for r in robots])
+        upper = np.concatenate([scene.arms[r].upper for r in robots])
+        if robots == ["left"]:
+            ps.set_joints("right", scene.home["right"])
+        r = plan_joint_path(ps.world, robots, start, goal, lower, upper, settings, checker=ps.fast)
+        results.append(r)
+        if r.ok:
+            dense_ok.append(path_valid(ps.world, robots, r.path, step_rad=0.001, margin_m=0.0))
+            lengths.append(float(np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1))))
+    return _stats(results, dense_ok, lengths)
+
+
+def _check_rate(scene, checker, seconds: float = 1.0) -> float:
     rng = np.random.default_rng(1)
     arm = scene.arms["left"]
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         a, b = rng.uniform(arm.lower, arm.upper) * 0.5, rng.uniform(arm.lower, arm.upper) * 0.5
         for f in np.linspace(0, 1, 20):
-            ps.valid({"left": a + (b - a) * f})
+            checker.is_valid({"left": a + (b - a) * f})
             n += 1
     return n / (time.perf_counter() - t0)
 
@@ -165,14 +178,15 @@ def _tracking_error(scene, queries) -> float:
 
 def format_report(r: dict) -> str:
     lines = [f"{r['queries']} queries, budget {r['budget_s']:g} s per query",
-             "planner      family       success  median ms   p95 ms  path len  dense valid"]
+             "planner/checker    family       success  median ms   p95 ms  path len  dense valid"]
     for planner, families in r["planners"].items():
         for family, s in families.items():
             fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
-            lines.append(f"{planner:<12} {family:<11} {100 * s['success_rate']:7.0f}% {fmt(s['median_ms'], '10.1f')}"
+            lines.append(f"{planner:<18} {family:<11} {100 * s['success_rate']:7.0f}% {fmt(s['median_ms'], '10.1f')}"
                          f" {fmt(s['p95_ms'], '8.1f')} {fmt(s['path_length'], '9.2f')} "
                          f"{fmt(s['dense_valid_fraction'], '12.2f')}")
-    lines.append(f"collision checks per second (along edges): {r['checks_per_s']:.0f}")
+    rates = ", ".join(f"{k} {v:.0f}" for k, v in r["checks_per_s"].items())
+    lines.append(f"collision checks per second (along edges): {rates}")
     lines.append(f"ruckig per 6-DOF segment: {r['ruckig_us_per_segment']:.1f} us")
     lines.append(f"largest joint tracking error executing planned moves: {r['tracking_error_deg']:.3f} deg")
     return "\n".join(lines)
