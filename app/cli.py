@@ -44,7 +44,7 @@ def main(argv: list[str]) -> int:
 
 def _task_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="run.py", description="BHG-6 dual-arm simulator. Sub-commands: 'run.py bench "
-                "{sim,gripper}', 'run.py experiment NAME'. Without --trials, runs one trial of TASK.")
+                "{sim,gripper,planning,trial}', 'run.py experiment NAME'. Without --trials, runs one trial of TASK.")
     p.add_argument("task", nargs="?", help="built-in task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the built-in tasks")
     p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")
@@ -143,16 +143,29 @@ def _summary_text(s: dict, out: Path) -> str:
 
 def _bench(argv: list[str]) -> int:
     p = _Parser(prog="run.py bench", description="Benchmarks that print numbers.")
-    p.add_argument("what", choices=["sim", "gripper", "planning"],
+    p.add_argument("what", choices=["sim", "gripper", "planning", "trial"],
                    help="sim: control loop vs bare physics; gripper: pneumatics + torque law per step; "
-                        "planning: OMPL planners on seeded dual-arm queries")
+                        "planning: OMPL planners on seeded dual-arm queries; trial: one trial's wall time "
+                        "split into physics, robot models, planning, perception and the rest")
+    p.add_argument("task", nargs="?", help="trial: the built-in task to run")
     p.add_argument("--json", action="store_true")
     p.add_argument("--repeats", type=_positive_int, default=3, help="measurement rounds (median reported)")
-    p.add_argument("--scene", choices=["arms", "full", "both"], default="both",
-                   help="sim: arms (no grippers), full (both BHG-6) or both (default)")
+    p.add_argument("--scene", choices=["arms", "full", "both", "towel"], default="both",
+                   help="sim: arms (no grippers), full (both BHG-6), both (default), or towel (physics "
+                        "step by what the towel does: absent, on the table awake / asleep, in the air)")
     p.add_argument("--queries", type=_positive_int, default=54, help="planning: number of queries (>= 3)")
     p.add_argument("--planners", default="RRTConnect,PRMstar,RRTstar,BITstar", help="planning: comma-separated")
+    p.add_argument("--checker", choices=["exact", "fast", "both"], default="both",
+                   help="planning: the search's collision checker (the final re-check is always exact)")
+    p.add_argument("--seed", type=_non_negative_int, default=1, help="trial: the seed (default 1)")
+    p.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE",
+                   help="trial: fix a task condition (repeatable)")
+    p.add_argument("--variants", default="rest,awake",
+                   help="trial: comma-separated, run in turn on the same seed: rest (default scene), "
+                        "awake (the towel never sleeps)")
     args = p.parse_args(argv)
+    if args.task is not None and args.what != "trial":
+        raise UsageError(f"bench {args.what} takes no task name")
     if args.what == "planning":
         from app.bench.planning_bench import format_report, run_planning_bench
         from planners.ompl_planner import PLANNERS
@@ -162,14 +175,30 @@ def _bench(argv: list[str]) -> int:
             raise UsageError(f"--planners: unknown {', '.join(unknown) or '(none)'} (available: {', '.join(PLANNERS)})")
         if args.queries < 3:
             raise UsageError("--queries must be at least 3 (one per query family)")
-        result = run_planning_bench(args.queries, tuple(chosen))
+        checkers = ("exact", "fast") if args.checker == "both" else (args.checker,)
+        result = run_planning_bench(args.queries, tuple(chosen), checkers=checkers)
+    elif args.what == "trial":
+        from app.bench.trial_bench import VARIANTS, format_report, run_trial_bench
+        if not args.task:
+            raise UsageError("bench trial needs a task name (see run.py --list)")
+        ref = TaskRef(name=args.task)
+        overrides = parse_overrides(ref.load().conditions, args.assignments)
+        variants = [v.strip() for v in args.variants.split(",") if v.strip()]
+        unknown = [v for v in variants if v not in VARIANTS]
+        if unknown or not variants:
+            raise UsageError(f"--variants: unknown {', '.join(unknown) or '(none)'} (available: {', '.join(VARIANTS)})")
+        result = run_trial_bench(ref, args.seed, overrides, tuple(variants))
     elif args.what == "gripper":
         from app.bench.gripper_bench import format_report, run_gripper_bench
         result = run_gripper_bench(repeats=args.repeats)
     else:
-        from app.bench.sim_bench import format_report, run_sim_bench
-        scenes = ("arms", "full") if args.scene == "both" else (args.scene,)
-        result = run_sim_bench(repeats=args.repeats, scenes=scenes)
+        if args.scene == "towel":
+            from app.bench.sim_bench import format_towel_report as format_report, run_towel_bench
+            result = run_towel_bench(repeats=args.repeats)
+        else:
+            from app.bench.sim_bench import format_report, run_sim_bench
+            scenes = ("arms", "full") if args.scene == "both" else (args.scene,)
+            result = run_sim_bench(repeats=args.repeats, scenes=scenes)
     print(json.dumps(result, indent=2) if args.json else format_report(result))
     return 0
 

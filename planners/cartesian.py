@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.spatial import Pose, matrix_to_quat, quat_to_matrix, rotation_vector
+from app.profiling import timed
 from planners.collision import CollisionWorld
 
 
@@ -24,6 +25,7 @@ def slerp_matrix(r0: np.ndarray, r1: np.ndarray, f: float) -> np.ndarray:
     return (np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx) @ r0
 
 
+@timed("planning")
 def line_joint_path(kinematics, q_start, start: Pose, end: Pose, steps: int,
                     max_joint_step_rad: float = 0.15) -> tuple[np.ndarray | None, str]:
     """`steps` + 1 joint waypoints along the straight line (IK continuity only; the
@@ -66,6 +68,7 @@ def line_steps(start: Pose, end: Pose, step_m: float) -> int:
     return max(1, int(np.ceil(max(distance / step_m, angle / np.radians(2.0)))))
 
 
+@timed("planning")
 def first_collision(world: CollisionWorld, robots: list[str], paths: list[np.ndarray],
                     allowed: frozenset = frozenset()) -> str:
     """'' when the robots' paths, taken together, are clear between their waypoints as

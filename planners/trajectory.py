@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
+from app.profiling import timed
+
 
 @dataclass(frozen=True)
 class JointLimits:
@@ -53,6 +55,7 @@ class JointTrajectory:
         return np.array(pos), np.array(vel), np.array(acc)
 
 
+@timed("planning")
 def time_parametrise(waypoints, limits: JointLimits) -> JointTrajectory:
     """Time a joint-space polyline (N x dof) rest-to-rest at every waypoint."""
     waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
@@ -100,6 +103,7 @@ class PathTrajectory:
         return q, direction * ds, direction * dds
 
 
+@timed("planning")
 def time_parametrise_path(waypoints, limits: JointLimits) -> PathTrajectory:
     """Time a dense joint path (N x dof) as one rest-to-rest motion along it. The
     path speed limits are the tightest over the path: v_s = min v_j / |dq_j/ds|, and

@@ -14,6 +14,7 @@ import numpy as np
 import pybullet as p
 
 from app.arm.spec import ArmSpec
+from app.profiling import timed
 from app.spatial import Pose, orientation_error
 
 
@@ -53,6 +54,7 @@ class ArmKinematics:
         pos, orn = self._flange()
         return Pose(tuple(float(v) for v in pos), tuple(orn))
 
+    @timed("planning")
     def inverse(self, target: Pose, q_near, tolerance: IkTolerance = IkTolerance(),
                 random_seeds: int = 8) -> np.ndarray | None:
         """Joint angles putting the flange at `target`, nearest `q_near`; None if unreachable."""
@@ -73,6 +75,7 @@ class ArmKinematics:
                 best, best_distance = q, distance
         return best
 
+    @timed("planning")
     def candidates(self, target: Pose, q_near, tolerance: IkTolerance = IkTolerance(),
                    random_seeds: int = 12) -> list[np.ndarray]:
         """Distinct solutions from every seed, nearest `q_near` first (for callers that

@@ -10,6 +10,12 @@ home. Three loops over the same number of steps, each from the same saved state:
 IK and the trajectories are computed before timing (they are one-off costs of a
 move, measured by `run.py bench planning`), and played by `FollowTrajectory`. The
 `arms` scene has no grippers (the foundation's scene); `full` has both BHG-6.
+
+`towel`: bare `stepSimulation` of the full scene with the arms still, by what the
+towel is doing, each in a fresh world, rounds interleaved: no towel; the towel
+lying on the table awake (the rest rule off) and asleep (app/sim/towel_rest.py);
+falling through the air, touching nothing. The contact-heavy phases (pinched,
+lifted, hanging) are timed inside real trials by `run.py bench trial TASK`.
 """
 from __future__ import annotations
 
@@ -17,12 +23,14 @@ import dataclasses
 import statistics
 import time
 
+
 import py_trees
 import pybullet as p
 
 from app.behaviours import FollowTrajectory
 from app.behaviours.arm_motion import arm_limits
 from app.sim.scene import SceneConfig, build_scene
+from app.sim.towel import TowelConfig
 from app.sim.world import World, WorldConfig
 from app.task_api.conditions import resolve
 from app.task_api.task import TaskContext
@@ -114,4 +122,50 @@ def format_report(r: dict) -> str:
         lines.append(f"{name:<6} {s['grippers']:>8} {s['bare_step_us']:10.1f} {s['physics_step_us']:8.1f}"
                      f" {s['app_step_us']:9.1f} {s['ratio']:9.3f} {s['ratio_to_physics']:12.3f}"
                      f" {s['realtime_factor']:8.1f}x")
+    return "\n".join(lines)
+
+
+TOWEL_CASES = {
+    "no towel": SceneConfig(),
+    "on table, awake": SceneConfig(towel=TowelConfig(), towel_rest=None),
+    "on table, asleep": SceneConfig(towel=TowelConfig()),
+    "in the air": SceneConfig(towel=TowelConfig(drop_height_m=0.5, settle_s=0.0), towel_rest=None),
+}
+TOWEL_STEPS = 96  # 0.2 s: the falling towel stays clear of the table (it falls 0.2 m)
+
+
+def _towel_case_us(config: SceneConfig) -> float:
+    world = World()
+    scene = build_scene(world, config)
+    if scene.towel_rest is not None and not scene.towel_rest.asleep:
+        raise RuntimeError("benchmark towel did not fall asleep while settling")
+    cid = world.cid
+    t0 = time.perf_counter()
+    for _ in range(TOWEL_STEPS):
+        p.stepSimulation(physicsClientId=cid)
+    us = (time.perf_counter() - t0) / TOWEL_STEPS * 1e6
+    falling = config.towel is not None and config.towel.settle_s == 0.0
+    if falling and p.getContactPoints(bodyA=scene.towel.body, physicsClientId=cid):
+        raise RuntimeError("the falling benchmark towel touched something")
+    world.close()
+    return us
+
+
+def run_towel_bench(repeats: int = 3) -> dict:
+    times = {name: [] for name in TOWEL_CASES}
+    for _ in range(repeats):
+        for name, config in TOWEL_CASES.items():
+            times[name].append(_towel_case_us(config))
+    return {"physics_hz": round(1.0 / WorldConfig().physics_dt), "rounds": repeats, "steps": TOWEL_STEPS,
+            "towel_cases": {n: {"median_us": statistics.median(v), "min_us": min(v), "max_us": max(v)}
+                            for n, v in times.items()}}
+
+
+def format_towel_report(r: dict) -> str:
+    base = r["towel_cases"]["no towel"]["median_us"]
+    lines = [f"towel scene, bare stepSimulation at {r['physics_hz']} Hz, {r['steps']} steps, "
+             f"median of {r['rounds']} rounds (min-max); us per step",
+             "case                 median        min-max   x no towel"]
+    for name, c in r["towel_cases"].items():
+        lines.append(f"{name:<18} {c['median_us']:8.1f} {c['min_us']:8.1f}-{c['max_us']:<8.1f} {c['median_us'] / base:8.1f}")
     return "\n".join(lines)

@@ -20,6 +20,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.profiling import timed
 from app.sim.camera import RGBDFrame, deproject
 
 HSV_LOW = (100, 100, 50)
@@ -41,6 +42,7 @@ class TowelDetection:
         return point, point[:2] - self.edge_midpoints_world[side][:2]
 
 
+@timed("perception")
 def detect_towel(frame: RGBDFrame, inset_m: float = 0.04, keep_images: bool = False) -> TowelDetection | None:
     """None when no towel is in view."""
     bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)

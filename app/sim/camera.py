@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from app.profiling import timed
+
 
 @dataclass(frozen=True)
 class CameraConfig:
@@ -57,6 +59,7 @@ class RGBDCamera:
         cv_from_gl = np.diag([1.0, -1.0, -1.0, 1.0])
         return np.linalg.inv(cv_from_gl @ gl_from_world)
 
+    @timed("perception")
     def capture(self) -> RGBDFrame:
         c = self.config
         for hook in self.before_capture:

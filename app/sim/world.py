@@ -17,6 +17,8 @@ from typing import Callable
 import pybullet as p
 import pybullet_data
 
+from app import profiling
+
 
 @dataclass(frozen=True)
 class WorldConfig:
@@ -96,22 +98,33 @@ class World:
 
     def step(self) -> None:
         """Advance one physics step."""
+        profiling.enter("robot_models")
         for hook in self._step_hooks:
             hook()
+        profiling.leave()
+        profiling.enter("physics")
         p.stepSimulation(physicsClientId=self.cid)
+        profiling.leave()
         self.step_count += 1
 
     def step_control_period(self) -> None:
         """Advance the physics steps that make up one control period."""
         cid = self.cid
         hooks = self._step_hooks
+        enter, leave = profiling.enter, profiling.leave
         for _ in range(self.config.steps_per_control):
+            enter("robot_models")
             for hook in hooks:
                 hook()
+            leave()
+            enter("physics")
             p.stepSimulation(physicsClientId=cid)
+            leave()
             self.step_count += 1  # per step: hooks may read the clock
+        enter("robot_models")
         for hook in self._period_hooks:
             hook()
+        leave()
 
     def run_for(self, seconds: float) -> None:
         """Advance whole control periods covering at least `seconds` of sim time."""

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import time
 import traceback
+from typing import Callable
 
 import py_trees
 from py_trees.common import Status
 
 from app.sim.health import PhysicsError, check_health
-from app.sim.scene import build_scene
+from app.sim.scene import SceneConfig, build_scene
 from app.sim.video import VideoRecorder
 from app.sim.world import World, WorldConfig
 from app.task_api.conditions import resolve
@@ -28,7 +29,9 @@ HEALTH_CHECK_PERIOD_S = 0.1
 
 
 def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool = False,
-              debug_dir: str | None = None, video: str | None = None) -> TrialRecord:
+              debug_dir: str | None = None, video: str | None = None,
+              scene_patch: Callable[[SceneConfig], SceneConfig] | None = None) -> TrialRecord:
+    """`scene_patch` rewrites the task's scene config (benchmarks compare engine settings with it)."""
     wall_start = time.perf_counter()
     record = TrialRecord(task=ref.name or str(ref.file), seed=seed, status="error", success=False)
     world = recorder = None
@@ -40,7 +43,10 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
         conditions = resolve(task.conditions, overrides or {}, streams.conditions)
         record.conditions = conditions
         world = World(WorldConfig(gui=gui))
-        scene = build_scene(world, task.scene_config(conditions), rng=streams.sensors)
+        scene_config = task.scene_config(conditions)
+        if scene_patch is not None:
+            scene_config = scene_patch(scene_config)
+        scene = build_scene(world, scene_config, rng=streams.sensors)
         ctx = TaskContext(world, scene, conditions, seed, streams.task, debug_dir)
         task.setup(ctx)
         if video:
