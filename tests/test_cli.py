@@ -1,8 +1,6 @@
 import json
 import re
 
-import pytest
-
 from conftest import DATA, ROOT, run_cli
 
 RECORD_KEYS = {"task", "seed", "status", "success", "metrics", "conditions", "sim_time_s",
@@ -88,11 +86,31 @@ def test_bench_planning_reports_every_family_and_dense_validity():
     result = run_cli("bench", "planning", "--json", "--queries", "3", "--planners", "RRTConnect")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
-    families = report["planners"]["RRTConnect"]
-    assert set(families) == {"single_arm", "cluttered", "dual_arm"}
-    for stats in families.values():
-        assert stats["dense_valid_fraction"] in (None, 1.0)  # a returned path never grazes
-    assert report["checks_per_s"] > 0 and report["ruckig_us_per_segment"] > 0
+    assert set(report["planners"]) == {"RRTConnect/exact", "RRTConnect/fast"}  # both checkers, same queries
+    for families in report["planners"].values():
+        assert set(families) == {"single_arm", "cluttered", "dual_arm"}
+        for stats in families.values():
+            assert stats["dense_valid_fraction"] in (None, 1.0)  # a returned path never grazes
+    assert report["checks_per_s"]["exact"] > 0 and report["checks_per_s"]["fast"] > 0
+    assert report["ruckig_us_per_segment"] > 0
+
+
+def test_bench_trial_splits_the_wall_time_of_one_trial():
+    result = run_cli("bench", "trial", "reach", "--seed", "2", "--variants", "rest", "--json")
+    assert result.returncode == 0, result.stderr
+    run = json.loads(result.stdout)["runs"][0]
+    split = run["split_s"]
+    assert set(split) == {"physics", "robot_models", "planning", "perception", "rest"}
+    assert split["physics"] > 0 and split["planning"] > 0 and split["perception"] == 0.0  # reach has no camera
+    timed = sum(v for k, v in split.items() if k != "rest")
+    assert 0.5 * run["wall_s"] < timed <= run["wall_s"]  # exclusive sections: no time counted twice
+    assert run["status"] == "success"
+
+
+def test_bench_trial_needs_a_known_task():
+    for args in (("bench", "trial"), ("bench", "trial", "nosuch")):
+        result = run_cli(*args)
+        assert result.returncode == 2 and result.stderr.startswith("run.py: error:")
 
 
 def test_bench_planning_refuses_an_unknown_planner():
