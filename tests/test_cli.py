@@ -1,6 +1,8 @@
 import json
 import re
 
+import pytest
+
 from conftest import DATA, ROOT, run_cli
 
 RECORD_KEYS = {"task", "seed", "status", "success", "metrics", "conditions", "sim_time_s",
