@@ -24,6 +24,12 @@ from app.spatial import Pose
 
 
 ANY_LINK = -2  # in an allowed pair: every link of that body
+# Contacts are reported up to Bullet's breaking threshold (2 cm); only those inside
+# the margin count. The threshold is left alone: it is one global of the Bullet
+# library, shared by every client in the process, the simulation's too. (Lowered
+# here to 3 mm, it changed the simulation's contacts from the first plan on: the
+# pinch rig's slip load went 2.9 -> 5.1 N. Lowering it for each check and putting it
+# back cost more than the fewer contact points saved.)
 
 
 @dataclass
@@ -51,8 +57,6 @@ class CollisionWorld:
     def __init__(self, margin_m: float = 0.002):
         self.cid = p.connect(p.DIRECT)
         self.margin_m = margin_m
-        # Contacts are reported up to this distance; only those inside the margin matter.
-        p.setPhysicsEngineParameter(contactBreakingThreshold=margin_m + 0.001, physicsClientId=self.cid)
         self.robots: dict[str, RobotModel] = {}
         self.obstacles: dict[str, int] = {}
         self.attachments: dict[str, Attachment] = {}
@@ -183,9 +187,9 @@ class CollisionWorld:
         cid = self.cid
         if self.attachments:
             self._carry_attachments()
+        margin = self.margin_m if margin_m is None else margin_m
         p.performCollisionDetection(physicsClientId=cid)
         hits = []
-        margin = self.margin_m if margin_m is None else margin_m
         for c in p.getContactPoints(physicsClientId=cid):
             if c[8] >= margin:
                 continue

@@ -10,7 +10,8 @@ Pinocchio (forward kinematics) and coal (narrow phase), so a check is one
 
 What it gives up for speed, and why that is safe:
 - each arm link's collision meshes (a few convex pieces from V-HACD) become one
-  convex hull: it encloses them, so the checker can only be more cautious;
+  convex hull: it encloses them, so the checker can only be more cautious (the
+  margin grows by the 1 mm PyBullet keeps around each mesh);
 - self pairs that 10,000 random configurations never brought within 2 cm are
   skipped (planners/pair_filter.py, cached per robot model);
 - while a rigid object is attached to a robot, it is not modelled: `usable` is
@@ -30,6 +31,7 @@ import pybullet as p
 
 from app.spatial import quat_to_matrix
 from planners.collision import ANY_LINK, CollisionWorld
+from planners.motion_bound import lever_arms
 from planners.pair_filter import never_close_pairs
 
 
@@ -57,6 +59,8 @@ class FastChecker:
         self.world = world
         self.model, self.geometry = pin.Model(), pin.GeometryModel()
         self._q_index: dict[str, dict[int, int]] = {}     # robot -> PyBullet joint -> index in q
+        self._joint_id: dict[str, dict[int, int]] = {}    # robot -> PyBullet joint -> Pinocchio joint
+        self._levers: dict[str, np.ndarray] = {}
         self._geom_link: list[tuple[int, int]] = []       # per geometry: (exact-world body, link)
         self._robot_of: list[str | None] = []
         self._obstacle_geoms: dict[str, list[tuple[int, pin.SE3]]] = {}
@@ -99,11 +103,12 @@ class FastChecker:
         self._geom_link += [(robot.body, link) for link in links]
         self._robot_of += [name] * len(links)
         by_name = {p.getJointInfo(robot.body, j, physicsClientId=cid)[1].decode(): j for j in robot.all_joints}
-        self._q_index[name] = {}
+        self._q_index[name], self._joint_id[name] = {}, {}
         for jid in range(first_joint, self.model.njoints):
             joint_name = self.model.names[jid][len(prefix):]
             if joint_name in by_name:
                 self._q_index[name][by_name[joint_name]] = self.model.joints[jid].idx_q
+                self._joint_id[name][by_name[joint_name]] = jid
 
     def add_obstacle(self, name: str) -> None:
         """Mirror an obstacle of the exact world (call after `CollisionWorld.add_obstacle_copy`)."""
@@ -149,13 +154,22 @@ class FastChecker:
                     continue
                 self.geometry.addCollisionPair(pin.CollisionPair(i, k))
         self.gdata = pin.GeometryData(self.geometry)
-        for request in self.gdata.collisionRequests:
-            # PyBullet keeps 1 mm of margin around a convex mesh; coal does not.
-            request.security_margin = w.margin_m + MESH_MARGIN_M
+        for k, pair in enumerate(self.geometry.collisionPairs):
+            # PyBullet keeps 1 mm of margin around each convex mesh (boxes keep none); coal keeps none.
+            meshes = sum(isinstance(objs[i].geometry, coal.ConvexBase) for i in (pair.first, pair.second))
+            self.gdata.collisionRequests[k].security_margin = w.margin_m + meshes * MESH_MARGIN_M
         self.data = self.model.createData()
         self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, self.geometry, self.gdata)
         self._pairs_for.clear()
         self._active_key = None
+
+    def lever_arms(self, robot: str) -> np.ndarray:
+        """Per planned joint, the farthest any of the robot's collision geometry can be
+        from that joint's axis (m): planners/motion_bound.py."""
+        if robot not in self._levers:
+            r = self.world.robots[robot]
+            self._levers[robot] = lever_arms(self.model, self.geometry, [self._joint_id[robot][j] for j in r.joints])
+        return self._levers[robot]
 
     # --- queries ----------------------------------------------------------------------
     @property

@@ -3,12 +3,14 @@
 A query names the robots it moves; everything else in the `CollisionWorld` stays
 where it is (the other arm is an obstacle). The path OMPL returns is simplified by a
 fixed amount of work (not of time: the same seed gives the same path on a loaded
-machine), then re-checked densely, every `dense_step_rad` of summed joint change
-(the L1 norm), with the clearance margin. No point of the arm is more than 1 m from
-any joint axis, so joint changes summing to d rad move no point more than d * 1 m:
-at 2 mrad no real contact can hide between samples that keep 2 mm of clearance.
-(The largest single joint change is not enough: six joints turning 2 mrad together
-can move a fingertip several millimetres.)
+machine), then re-checked densely with the clearance margin, at samples between
+which no point of the robot moves more than `dense_step_rad` x 1 m: joint changes
+weighted by each joint's lever arm (planners/motion_bound.py: 0.96 m at the
+shoulder down to 0.17 m at the wrist roll for the xArm6 with the BHG-6), or, without
+levers, by 1 m each (a bound too: no lever reaches 1 m). At 2 mm no real contact can
+hide between samples that keep 2 mm of clearance. (The largest single joint change
+is not enough: six joints turning 2 mrad together can move a fingertip several
+millimetres.)
 Known gap: the margin is read from `CollisionWorld.colliding_pairs`, i.e. contact
 points, which for box-box pairs miss near contact (nothing within 3 mm at a true
 0.9 mm). Paths stay clear (true clearance >= 0.2 mm over 45 test plans, by the exact
@@ -63,16 +65,20 @@ def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
     return {r: q[6 * i:6 * (i + 1)] for i, r in enumerate(robots)}
 
 
-def edge_valid(world: CollisionWorld, robots, a, b, step_rad, allowed=frozenset(), margin_m=None) -> bool:
-    """Checks every `step_rad` of summed joint change (see the module docstring): summed
-    over both arms when both move, since two arms can close on each other twice as fast."""
-    n = max(1, int(np.ceil(np.sum(np.abs(b - a)) / step_rad)))
+def edge_valid(world: CollisionWorld, robots, a, b, step_rad, allowed=frozenset(), margin_m=None,
+               levers=None) -> bool:
+    """Checks every `step_rad` x 1 m of point travel (see the module docstring): `levers`
+    (m per rad, one per joint; default 1 m) weight the joint changes, summed over both
+    arms when both move, since two arms can close on each other twice as fast."""
+    weights = 1.0 if levers is None else np.asarray(levers)
+    n = max(1, int(np.ceil(np.sum(weights * np.abs(b - a)) / step_rad)))
     return all(world.is_valid(split(robots, a + (b - a) * (k / n)), allowed, margin_m) for k in range(1, n + 1))
 
 
-def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset(), margin_m=None) -> bool:
+def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset(), margin_m=None,
+               levers=None) -> bool:
     return world.is_valid(split(robots, path[0]), allowed, margin_m) and all(
-        edge_valid(world, robots, a, b, step_rad, allowed, margin_m) for a, b in zip(path[:-1], path[1:]))
+        edge_valid(world, robots, a, b, step_rad, allowed, margin_m, levers) for a, b in zip(path[:-1], path[1:]))
 
 
 def describe_collision(world: CollisionWorld) -> str:
@@ -92,8 +98,10 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
     """`checker` (planners/fast_collision.py), when given and `settings.checker` is
     "fast", answers OMPL's validity queries; start, goal, the direct edge and the
     final dense re-check stay with the exact `world`. It is more cautious than the
-    exact world, so where it rejects the start or goal the search uses the world."""
+    exact world, so where it rejects the start or goal the search uses the world.
+    Its lever arms space the exact dense checks (module docstring)."""
     t0 = time.perf_counter()
+    levers = None if checker is None else np.concatenate([checker.lever_arms(r) for r in robots])
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
     if not world.is_valid(split(robots, start), allowed):
@@ -102,7 +110,8 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
     if not world.is_valid(split(robots, goal), allowed):
         return PlanResult("goal_in_collision", message=f"goal in collision: {describe_collision(world)}",
                           plan_time_s=time.perf_counter() - t0)
-    if settings.try_direct and edge_valid(world, robots, start, goal, settings.dense_step_rad, allowed):
+    if settings.try_direct and edge_valid(world, robots, start, goal, settings.dense_step_rad, allowed,
+                                          levers=levers):
         return PlanResult("success", np.array([start, goal]), plan_time_s=time.perf_counter() - t0, attempts=0)
     if settings.planner not in PLANNERS:
         raise ValueError(f"unknown planner '{settings.planner}' (available: {', '.join(PLANNERS)})")
@@ -159,5 +168,5 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
         simplifier.reduceVertices(solution, steps // 2, steps // 10)
         simplifier.collapseCloseVertices(solution)
         path = np.array([[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())])
-        if path_valid(world, robots, path, settings.dense_step_rad, allowed):
+        if path_valid(world, robots, path, settings.dense_step_rad, allowed, levers=levers):
             return PlanResult("success", path, plan_time_s=time.perf_counter() - t0, attempts=attempts)

@@ -3,8 +3,9 @@
 MoveIt's setup assistant builds its "never in collision" list the same way: put the
 robot in many random configurations (every movable joint uniform within its limits)
 and keep the self-collision pairs that were never close. Here "close" is within
-`near_m` (the engine's contact threshold is raised to it while sampling), ten times
-the planning margin, so a pair that only grazes in a sliver of configurations is
+Bullet's contact breaking threshold, 2 cm (left as it is: it is a process-wide
+global, and changing it would change the simulation's contacts), ten times the
+planning margin, so a pair that only grazes in a sliver of configurations is
 still kept. The fast planning checker switches the rest off; the planner's final
 dense re-check keeps every pair (planners/ompl_planner.py), so a pair that sampling
 wrongly dropped can cost a re-plan, never a colliding path.
@@ -26,9 +27,14 @@ import pybullet as p
 CACHE_DIR = Path(__file__).resolve().parents[1] / "assets" / "generated"
 
 
-def never_close_pairs(urdf: str, flags: int, samples: int = 10000, near_m: float = 0.02,
+NEAR_M = 0.02  # Bullet's default contact breaking threshold: contacts come up to it
+
+
+def never_close_pairs(urdf: str, flags: int, samples: int = 10000, near_m: float = NEAR_M,
                       seed: int = 0) -> list[tuple[int, int]]:
-    """(link_a, link_b) pairs, link_a < link_b, -1 the base, never within `near_m`."""
+    """(link_a, link_b) pairs, link_a < link_b, -1 the base, never within `near_m` (<= NEAR_M)."""
+    if near_m > NEAR_M:
+        raise ValueError(f"contacts are reported only up to {NEAR_M} m")
     key = hashlib.sha1(f"{Path(urdf).read_text()}|{flags}|{samples}|{near_m}|{seed}".encode()).hexdigest()[:12]
     cache = CACHE_DIR / f"{Path(urdf).stem}_never_close_{key}.json"
     if cache.exists():
@@ -45,7 +51,6 @@ def never_close_pairs(urdf: str, flags: int, samples: int = 10000, near_m: float
 def _sample(urdf: str, flags: int, samples: int, near_m: float, seed: int) -> list[tuple[int, int]]:
     cid = p.connect(p.DIRECT)
     try:
-        p.setPhysicsEngineParameter(contactBreakingThreshold=near_m, physicsClientId=cid)
         body = p.loadURDF(urdf, useFixedBase=True, flags=flags, physicsClientId=cid)
         infos = [p.getJointInfo(body, j, physicsClientId=cid) for j in range(p.getNumJoints(body, physicsClientId=cid))]
         movable = [i for i in infos if i[2] != p.JOINT_FIXED]

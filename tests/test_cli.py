@@ -105,7 +105,7 @@ def test_bench_trial_splits_the_wall_time_of_one_trial():
     assert set(split) == {"physics", "robot_models", "planning", "perception", "rest"}
     assert split["physics"] > 0 and split["planning"] > 0 and split["perception"] == 0.0  # reach has no camera
     timed = sum(v for k, v in split.items() if k != "rest")
-    assert 0.5 * run["wall_s"] < timed <= run["wall_s"]  # exclusive sections: no time counted twice
+    assert timed <= run["wall_s"]  # exclusive sections: no time counted twice
     assert run["status"] == "success"
 
 

@@ -91,3 +91,34 @@ def test_never_close_pairs_keep_pairs_that_collide(setup):
                         if h[0] == h[2] == robot.body}
     assert touched and not (touched & pairs)
     ps.set_joints("left", scene.home["left"])
+
+
+def test_lever_arms_bound_how_far_any_collision_vertex_moves(setup):
+    import pinocchio as pin
+    from planners.motion_bound import _vertices
+    scene, ps = setup
+    fast = ps.fast
+    levers = fast.lever_arms("left")
+    assert np.all(levers < 1.0) and levers[0] > 0.8 and levers[-1] < 0.25  # shoulder ~0.96 m, wrist roll ~0.17 m
+    model, data, geometry, gdata = fast.model, fast.model.createData(), fast.geometry, pin.GeometryData(fast.geometry)
+    left = [i for i, r in enumerate(fast._robot_of) if r == "left"]
+    index = [fast._q_index["left"][j] for j in ps.world.robots["left"].joints]
+
+    def vertices(q):
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, geometry, gdata)
+        return np.vstack([(gdata.oMg[i].rotation @ _vertices(geometry.geometryObjects[i].geometry).T).T
+                          + gdata.oMg[i].translation for i in left])
+
+    rng = np.random.default_rng(5)
+    ratios = []
+    for _ in range(300):
+        q = pin.randomConfiguration(model)
+        dq = rng.uniform(-0.05, 0.05, 6)
+        q2 = q.copy()
+        q2[index] += dq
+        moved = np.linalg.norm(vertices(q2) - vertices(q), axis=1).max()
+        bound = float(np.sum(levers * np.abs(dq)))
+        assert moved <= bound + 1e-9
+        ratios.append(moved / bound)
+    assert max(ratios) > 0.6  # a bound, not a wild over-estimate
