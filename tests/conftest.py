@@ -45,3 +45,20 @@ def scene():
     w = World()
     yield build_scene(w)
     w.close()
+
+
+@pytest.fixture(scope="module")
+def wall_scene():
+    """The dual-arm scene with a 27 cm wall across the table at x = 0.40 m, added
+    after the planning scene (and its fast checker) was built: (scene, planning scene)."""
+    import pybullet as p
+    from planners.planning_scene import planning_scene
+    w = World()
+    scene = build_scene(w)
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.005, 0.45, 0.135], physicsClientId=w.cid)
+    wall = p.createMultiBody(0, shape, -1, [0.40, 0.0, scene.table_top_z + 0.135], physicsClientId=w.cid)
+    ps = planning_scene(scene)
+    ps.add_prop("wall", wall)
+    ps.sync()
+    yield scene, ps
+    w.close()

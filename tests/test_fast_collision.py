@@ -4,30 +4,15 @@ import pybullet as p
 import pytest
 
 from app.arm.arm import ARM_LOAD_FLAGS
-from app.sim.scene import build_scene
-from app.sim.world import World
 from app.trials.seeding import seed_everything
 from planners.ompl_planner import PlannerSettings, plan_joint_path
 from planners.pair_filter import never_close_pairs
-from planners.planning_scene import planning_scene
-
-
-@pytest.fixture(scope="module")
-def setup():
-    world = World()
-    scene = build_scene(world)
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.005, 0.45, 0.135], physicsClientId=world.cid)
-    wall = p.createMultiBody(0, shape, -1, [0.40, 0.0, scene.table_top_z + 0.135], physicsClientId=world.cid)
-    ps = planning_scene(scene)
-    ps.add_prop("wall", wall)  # after the fast checker was built: it must see the wall too
-    ps.sync()
-    yield scene, ps
-    world.close()
+from test_planning import crossing_goal, wall_clearance
 
 
 @pytest.mark.parametrize("robots", [["left"], ["left", "right"]])
-def test_fast_is_never_more_permissive_than_exact(setup, robots):
-    scene, ps = setup
+def test_fast_is_never_more_permissive_than_exact(wall_scene, robots):
+    scene, ps = wall_scene
     rng = np.random.default_rng(3)
     exact, fast = [], []
     for _ in range(1500):
@@ -42,8 +27,8 @@ def test_fast_is_never_more_permissive_than_exact(setup, robots):
         ps.set_joints(r, scene.home[r])
 
 
-def test_fast_sees_a_prop_added_later_and_its_moves(setup):
-    scene, ps = setup
+def test_fast_sees_a_prop_added_later_and_its_moves(wall_scene):
+    scene, ps = wall_scene
     q = scene.arms["left"].solve_ik(scene.arms["left"].flange_pose(), scene.home["left"])
     assert ps.fast.is_valid({"left": q})
     wall = ps.world.obstacles["wall"]
@@ -55,9 +40,8 @@ def test_fast_sees_a_prop_added_later_and_its_moves(setup):
     assert ps.fast.is_valid({"left": q})
 
 
-def test_a_plan_searched_with_the_fast_checker_clears_the_wall_in_the_exact_world(setup):
-    from test_planning import crossing_goal, wall_clearance
-    scene, ps = setup
+def test_a_plan_searched_with_the_fast_checker_clears_the_wall_in_the_exact_world(wall_scene):
+    scene, ps = wall_scene
     arm = scene.arms["left"]
     seed_everything(0)
     checks = ps.fast.checks
@@ -68,8 +52,8 @@ def test_a_plan_searched_with_the_fast_checker_clears_the_wall_in_the_exact_worl
     assert wall_clearance(ps, result.path) > 0.0
 
 
-def test_an_attached_object_sends_planning_back_to_the_exact_world(setup):
-    scene, ps = setup
+def test_an_attached_object_sends_planning_back_to_the_exact_world(wall_scene):
+    scene, ps = wall_scene
     assert ps.fast.usable
     ps.world.attach("wall", "wall", "left", scene.arms["left"].flange_link)
     assert not ps.fast.usable
@@ -77,8 +61,8 @@ def test_an_attached_object_sends_planning_back_to_the_exact_world(setup):
     assert ps.fast.usable
 
 
-def test_never_close_pairs_keep_pairs_that_collide(setup):
-    scene, ps = setup
+def test_never_close_pairs_keep_pairs_that_collide(wall_scene):
+    scene, ps = wall_scene
     urdf = scene.arms["left"].body_urdf
     pairs = set(never_close_pairs(urdf, ARM_LOAD_FLAGS))
     assert pairs == set(never_close_pairs(urdf, ARM_LOAD_FLAGS))  # cached, same answer
@@ -93,10 +77,10 @@ def test_never_close_pairs_keep_pairs_that_collide(setup):
     ps.set_joints("left", scene.home["left"])
 
 
-def test_lever_arms_bound_how_far_any_collision_vertex_moves(setup):
+def test_lever_arms_bound_how_far_any_collision_vertex_moves(wall_scene):
     import pinocchio as pin
     from planners.motion_bound import _vertices
-    scene, ps = setup
+    scene, ps = wall_scene
     fast = ps.fast
     levers = fast.lever_arms("left")
     assert np.all(levers < 1.0) and levers[0] > 0.8 and levers[-1] < 0.25  # shoulder ~0.96 m, wrist roll ~0.17 m

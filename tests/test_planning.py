@@ -11,25 +11,9 @@ from app.sim.scene import FLANGE_DOWN, build_scene
 from app.spatial import Pose
 from app.trials.seeding import seed_everything
 from planners.ompl_planner import PlannerSettings, edge_valid, plan_joint_path
-from planners.planning_scene import planning_scene
 from planners.trajectory import time_parametrise, time_parametrise_path
 from app.behaviours.arm_motion import arm_limits
 from conftest import tick
-
-
-@pytest.fixture(scope="module")
-def setup():
-    """The dual-arm scene with a 27 cm wall across the table at x = 0.40 m."""
-    from app.sim.world import World
-    world = World()
-    scene = build_scene(world)
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.005, 0.45, 0.135], physicsClientId=world.cid)
-    wall = p.createMultiBody(0, shape, -1, [0.40, 0.0, scene.table_top_z + 0.135], physicsClientId=world.cid)
-    ps = planning_scene(scene)
-    ps.add_prop("wall", wall)
-    ps.sync()
-    yield scene, ps
-    world.close()
 
 
 def crossing_goal(scene):
@@ -57,16 +41,16 @@ def plan(scene, ps, goal, **settings):
                            PlannerSettings(**settings))
 
 
-def test_goal_in_collision_fails_at_once_with_the_reason(setup):
-    scene, ps = setup
+def test_goal_in_collision_fails_at_once_with_the_reason(wall_scene):
+    scene, ps = wall_scene
     t0 = time.perf_counter()
     result = plan(scene, ps, np.array([0.0, 0.8, -0.5, 0.0, 0.0, 0.0]))  # down through the table (only)
     assert result.status == "goal_in_collision" and "table" in result.message
     assert time.perf_counter() - t0 < 0.1
 
 
-def test_planned_path_goes_around_the_wall_under_a_dense_recheck(setup):
-    scene, ps = setup
+def test_planned_path_goes_around_the_wall_under_a_dense_recheck(wall_scene):
+    scene, ps = wall_scene
     goal = crossing_goal(scene)
     assert not edge_valid(ps.world, ["left"], scene.home["left"], goal, 0.004)  # the direct way is blocked
     result = plan(scene, ps, goal, time_budget_s=3.0)
@@ -74,8 +58,8 @@ def test_planned_path_goes_around_the_wall_under_a_dense_recheck(setup):
     assert wall_clearance(ps, result.path) > 0.0  # no contact anywhere
 
 
-def test_the_other_arm_is_an_obstacle(setup):
-    scene, ps = setup
+def test_the_other_arm_is_an_obstacle(wall_scene):
+    scene, ps = wall_scene
     # Left flange right where the right arm's gripper hangs at home.
     into_right = scene.arms["left"].solve_ik(scene.arms["right"].flange_pose(), scene.home["left"])
     assert into_right is not None and not ps.valid({"left": into_right})
@@ -84,8 +68,8 @@ def test_the_other_arm_is_an_obstacle(setup):
 
 
 @pytest.mark.parametrize("planner", ["PRMstar", "BITstar"])  # RRT*: see run.py bench planning
-def test_other_planners_solve_the_crossing_query(setup, planner):
-    scene, ps = setup
+def test_other_planners_solve_the_crossing_query(wall_scene, planner):
+    scene, ps = wall_scene
     # Seeded: unseeded, the outcome hung on how much of OMPL's stream earlier tests had
     # drawn (PRM* missed its 3 s budget once in a full run); seed 0 solves in ~0.9 s.
     seed_everything(0)
@@ -93,8 +77,8 @@ def test_other_planners_solve_the_crossing_query(setup, planner):
     assert result.ok and wall_clearance(ps, result.path) > 0.0
 
 
-def test_a_query_the_planner_cannot_solve_fails_within_its_budget(setup):
-    scene, ps = setup
+def test_a_query_the_planner_cannot_solve_fails_within_its_budget(wall_scene):
+    scene, ps = wall_scene
     # RRT* does not get over the wall in 3 s (above); with 0.3 s it must give up in time.
     t0 = time.perf_counter()
     result = plan(scene, ps, crossing_goal(scene), planner="RRTstar", try_direct=False, time_budget_s=0.3)
@@ -103,8 +87,8 @@ def test_a_query_the_planner_cannot_solve_fails_within_its_budget(setup):
     assert elapsed < 0.5
 
 
-def test_same_seed_same_path(setup):
-    scene, ps = setup
+def test_same_seed_same_path(wall_scene):
+    scene, ps = wall_scene
     paths = []
     for _ in range(2):
         seed_everything(11)
@@ -112,8 +96,8 @@ def test_same_seed_same_path(setup):
     assert np.array_equal(paths[0], paths[1])
 
 
-def test_trajectories_respect_velocity_acceleration_and_jerk_limits(setup):
-    scene, ps = setup
+def test_trajectories_respect_velocity_acceleration_and_jerk_limits(wall_scene):
+    scene, ps = wall_scene
     arms = [scene.arms["left"]]
     limits = arm_limits(arms)
     path = plan(scene, ps, crossing_goal(scene)).path
@@ -130,8 +114,8 @@ def test_trajectories_respect_velocity_acceleration_and_jerk_limits(setup):
         assert np.allclose(q[-1], path[-1], atol=1e-3) and np.allclose(np.diff(q, axis=0) / dt, v[1:], atol=0.05)
 
 
-def test_the_gripper_is_part_of_the_collision_model(setup):
-    scene, ps = setup
+def test_the_gripper_is_part_of_the_collision_model(wall_scene):
+    scene, ps = wall_scene
     arm = scene.arms["left"]
     # Flange 10 cm above the table: the bare arm would be clear, the gripper is not.
     q = arm.solve_ik(Pose((0.45, 0.2, scene.table_top_z + 0.10), FLANGE_DOWN), scene.home["left"])
