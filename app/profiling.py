@@ -13,7 +13,6 @@ from __future__ import annotations
 import functools
 import time
 from collections import defaultdict
-from contextlib import contextmanager
 
 SECTIONS = ("physics", "robot_models", "planning", "perception")
 
@@ -35,15 +34,6 @@ def leave() -> None:
     _totals[name] += now - start
     if _stack:
         _stack[-1][1] = now
-
-
-@contextmanager
-def section(name: str):
-    enter(name)
-    try:
-        yield
-    finally:
-        leave()
 
 
 def timed(name: str):

@@ -65,6 +65,7 @@ class FastChecker:
         self._robot_of: list[str | None] = []
         self._obstacle_geoms: dict[str, list[tuple[int, pin.SE3]]] = {}
         self.checks = 0
+        self._built = False
         for name, robot in world.robots.items():
             self._add_robot(name, robot)
         for name in world.obstacles:
@@ -77,6 +78,7 @@ class FastChecker:
         self._pairs_for: dict[tuple, np.ndarray] = {}
         self._active_key = None
         self._build_pairs()
+        self._built = True
 
     # --- building -------------------------------------------------------------------
     def _add_robot(self, name: str, robot) -> None:
@@ -123,7 +125,7 @@ class FastChecker:
             self._geom_link.append((body, -1))
             self._robot_of.append(None)
         self._obstacle_geoms[name] = entries
-        if hasattr(self, "data"):  # added after construction: new data and pairs
+        if self._built:  # added after construction: new data and pairs
             self._build_pairs()
 
     def move_obstacle(self, name: str, position, orientation) -> None:

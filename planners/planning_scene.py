@@ -30,6 +30,7 @@ class PlanningScene:
         for name, body in (("floor", scene.floor), ("table", scene.table), ("torso", scene.torso)):
             self.world.add_obstacle_copy(name, sim, body)
         self._props: dict[str, int] = {}
+        self.fast: FastChecker | None = None  # built below, once the exact world is complete
         for body in scene.dynamic_bodies:
             self.add_prop(scene.prop_names.get(body, f"prop{body}"), body)
         # Reference posture: home, fingers at rest. What touches there always touches.
@@ -41,7 +42,7 @@ class PlanningScene:
     def add_prop(self, name: str, sim_body: int) -> None:
         self._props[name] = sim_body
         self.world.add_obstacle_copy(name, self.scene.world.cid, sim_body)
-        if hasattr(self, "fast"):
+        if self.fast is not None:
             self.fast.add_obstacle(name)
 
     def set_joints(self, arm: str, q) -> None:

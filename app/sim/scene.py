@@ -185,8 +185,7 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
             scene.towel_grasp = LayerPinch(scene.towel, grippers, table, config.pinch_rule)
             world.add_period_hook(scene.towel_grasp.update)
         if config.towel_rest is not None:
-            scene.towel_rest = TowelRest(scene.towel, scene.static_bodies(), world.config.control_dt,
-                                         config.towel_rest)
+            scene.towel_rest = TowelRest(scene.towel, scene.static_bodies(), config.towel_rest)
             world.add_period_hook(scene.towel_rest.update)
         world.run_for(config.towel.settle_s)
         # Ground truth for perception: the edge midpoints where the towel came to rest.

@@ -8,7 +8,10 @@ So, once per control period:
 - an awake towel whose nodes all moved less than `still_m` in each of the last
   `still_periods` periods, with no body but the static scene (floor, table, torso)
   inside its bounding box grown by `wake_margin_m`, is put to sleep: Bullet then
-  skips it in the solver, and its nodes stay exactly where they lay;
+  skips it in the solver. Sleep is a pause: Bullet keeps moving a sleeping soft
+  body's nodes at the velocities they had (the resting towel jitters at up to
+  ~1 mm/s, measured) and offers no way to zero them, so each period they are put
+  back where they fell asleep, and wake with the velocities they slept with;
 - a sleeping towel is woken as soon as any other body comes inside that margin,
   before the next period's steps. The margin is what a body covers in one period
   at 6 m/s, far above any arm or gripper speed here; a body that is faster still
@@ -37,11 +40,10 @@ class RestRule:
 
 
 class TowelRest:
-    def __init__(self, towel: Towel, static_bodies: list[int], control_dt: float, rule: RestRule = RestRule()):
-        self.towel, self.rule, self.control_dt = towel, rule, control_dt
+    def __init__(self, towel: Towel, static_bodies: list[int], rule: RestRule = RestRule()):
+        self.towel, self.rule = towel, rule
         self.ignored = set(static_bodies) | {towel.body}
         self.asleep = False
-        self.asleep_s = 0.0          # simulated time spent asleep (benchmarks report it)
         self.sleeps = 0
         self._still = 0
         self._last = towel.node_positions()
@@ -60,12 +62,12 @@ class TowelRest:
     def update(self) -> None:
         """Once per control period, after its physics steps."""
         if self.asleep:
-            self.asleep_s += self.control_dt
-            p.resetMeshData(self.towel.body, vertices=self._frozen, physicsClientId=self.towel.cid)
             if self.something_near():
                 self._set(p.ACTIVATION_STATE_DISABLE_SLEEPING)  # wakes it, and no timer sleeps it again
                 self.asleep = False
                 self._still = 0
+            else:
+                p.resetMeshData(self.towel.body, vertices=self._frozen, physicsClientId=self.towel.cid)
             return
         nodes = self.towel.node_positions()
         moved = float(np.abs(nodes - self._last).max())

@@ -98,11 +98,11 @@ class World:
 
     def step(self) -> None:
         """Advance one physics step."""
+        profiling.enter("physics")
         profiling.enter("robot_models")
         for hook in self._step_hooks:
             hook()
         profiling.leave()
-        profiling.enter("physics")
         p.stepSimulation(physicsClientId=self.cid)
         profiling.leave()
         self.step_count += 1
@@ -111,16 +111,17 @@ class World:
         """Advance the physics steps that make up one control period."""
         cid = self.cid
         hooks = self._step_hooks
+        # One section pair per step: the hooks nest inside "physics" (exclusive time).
         enter, leave = profiling.enter, profiling.leave
+        enter("physics")
         for _ in range(self.config.steps_per_control):
             enter("robot_models")
             for hook in hooks:
                 hook()
             leave()
-            enter("physics")
             p.stepSimulation(physicsClientId=cid)
-            leave()
             self.step_count += 1  # per step: hooks may read the clock
+        leave()
         enter("robot_models")
         for hook in self._period_hooks:
             hook()
