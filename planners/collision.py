@@ -16,6 +16,7 @@ Those fixed for good are switched off in the engine, so they cost nothing per ch
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pybullet as p
@@ -24,6 +25,15 @@ from app.spatial import Pose
 
 
 ANY_LINK = -2  # in an allowed pair: every link of that body
+COPYABLE = (p.GEOM_BOX, p.GEOM_SPHERE, p.GEOM_CYLINDER, p.GEOM_CAPSULE, p.GEOM_MESH)
+
+
+class ObstacleShape(NamedTuple):
+    kind: int                  # p.GEOM_*
+    dims: tuple                # PyBullet's dimensions (a mesh: its scale)
+    position: tuple            # in the body's base (centre of mass) frame
+    orientation: tuple
+    mesh_points: tuple = ()    # a mesh: its convex hull's points, in the shape's frame
 # Contacts are reported up to Bullet's breaking threshold (2 cm); only those inside
 # the margin count. The threshold is left alone: it is one global of the Bullet
 # library, shared by every client in the process, the simulation's too. (Lowered
@@ -63,7 +73,7 @@ class CollisionWorld:
         self.checks = 0
         self.last_hits: list[tuple] = []  # contacts that made the last check fail
         # What other checkers need to mirror this one (planners/fast_collision.py):
-        self.obstacle_shapes: dict[str, list[tuple]] = {}  # name -> [(GEOM_*, dims, local pos, local orn)]
+        self.obstacle_shapes: dict[str, list[ObstacleShape]] = {}
         self.disabled_pairs: set[tuple] = set()            # (body, link, body, link) switched off for good
 
     # --- building -------------------------------------------------------------------
@@ -92,25 +102,35 @@ class CollisionWorld:
         """Copy a rigid body's collision shapes and pose from the simulation (its base
         link only: tables, boxes, props)."""
         shapes = p.getCollisionShapeData(sim_body, -1, physicsClientId=sim_cid)
-        types, halves, radii, lengths, positions, orientations = [], [], [], [], [], []
-        for s in shapes:
-            types.append(s[2])
-            dims = s[3]
-            halves.append([d / 2 for d in dims] if s[2] == p.GEOM_BOX else [0, 0, 0])
-            radii.append(dims[0] if s[2] == p.GEOM_SPHERE else dims[1] if s[2] in (p.GEOM_CYLINDER, p.GEOM_CAPSULE) else 0)
-            lengths.append(dims[0] if s[2] in (p.GEOM_CYLINDER, p.GEOM_CAPSULE) else 0)
-            positions.append(s[5])
-            orientations.append(s[6])
-        if any(t not in (p.GEOM_BOX, p.GEOM_SPHERE, p.GEOM_CYLINDER, p.GEOM_CAPSULE) for t in types):
-            raise ValueError(f"obstacle '{name}': only boxes, spheres, cylinders and capsules can be copied")
-        col = p.createCollisionShapeArray(types, radii=radii, halfExtents=halves, lengths=lengths,
-                                          collisionFramePositions=positions,
-                                          collisionFrameOrientations=orientations, physicsClientId=self.cid)
+        types = [s[2] for s in shapes]
+        if any(t not in COPYABLE for t in types) or (p.GEOM_MESH in types and len(shapes) > 1):
+            raise ValueError(f"obstacle '{name}': only boxes, spheres, cylinders, capsules and single meshes "
+                             f"can be copied")
+        if types == [p.GEOM_MESH]:  # PyBullet keeps the (scaled) hull's points, not the file
+            points = p.getMeshData(sim_body, -1, collisionShapeIndex=0, physicsClientId=sim_cid)[1]
+            records = [ObstacleShape(p.GEOM_MESH, (1.0, 1.0, 1.0), tuple(shapes[0][5]), tuple(shapes[0][6]),
+                                     tuple(map(tuple, points)))]
+            col = p.createCollisionShape(p.GEOM_MESH, vertices=[list(v) for v in points],
+                                         collisionFramePosition=shapes[0][5],
+                                         collisionFrameOrientation=shapes[0][6], physicsClientId=self.cid)
+        else:
+            records = [ObstacleShape(s[2], tuple(s[3]), tuple(s[5]), tuple(s[6])) for s in shapes]
+            halves, radii, lengths = [], [], []
+            for s in shapes:
+                dims = s[3]
+                halves.append([d / 2 for d in dims] if s[2] == p.GEOM_BOX else [0, 0, 0])
+                radii.append(dims[0] if s[2] == p.GEOM_SPHERE else dims[1] if s[2] in (p.GEOM_CYLINDER, p.GEOM_CAPSULE)
+                             else 0)
+                lengths.append(dims[0] if s[2] in (p.GEOM_CYLINDER, p.GEOM_CAPSULE) else 0)
+            col = p.createCollisionShapeArray(types, radii=radii, halfExtents=halves, lengths=lengths,
+                                              collisionFramePositions=[s[5] for s in shapes],
+                                              collisionFrameOrientations=[s[6] for s in shapes],
+                                              physicsClientId=self.cid)
         pos, orn = p.getBasePositionAndOrientation(sim_body, physicsClientId=sim_cid)
         # The base pose is the centre of mass; shape frames are given relative to it.
         body = p.createMultiBody(0, col, -1, pos, orn, physicsClientId=self.cid)
         self.obstacles[name] = body
-        self.obstacle_shapes[name] = [(s[2], tuple(s[3]), tuple(s[5]), tuple(s[6])) for s in shapes]
+        self.obstacle_shapes[name] = records
         return body
 
     def disable_pair(self, body_a: int, link_a: int, body_b: int, link_b: int) -> None:

@@ -28,6 +28,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pybullet as p
+import trimesh
 
 from app.spatial import quat_to_matrix
 from planners.collision import ANY_LINK, CollisionWorld
@@ -42,7 +43,16 @@ def _se3(position, orientation) -> pin.SE3:
     return pin.SE3(quat_to_matrix(orientation), np.asarray(position, dtype=float))
 
 
-def _shape(kind: int, dims) -> coal.CollisionGeometry:
+def _shape(kind: int, dims, mesh_points=()) -> coal.CollisionGeometry:
+    if kind == p.GEOM_MESH:  # PyBullet collides a moving mesh as its convex hull; so do we
+        hull = trimesh.convex.convex_hull(np.asarray(mesh_points, dtype=float))
+        model = coal.BVHModelOBBRSS()
+        model.beginModel(len(hull.faces), len(hull.vertices))
+        model.addVertices(np.asarray(hull.vertices, dtype=float))
+        model.addTriangles(np.asarray(hull.faces, dtype=np.int64))
+        model.endModel()
+        model.buildConvexHull(True, "Qt")
+        return model.convex
     if kind == p.GEOM_BOX:
         return coal.Box(*dims[:3])
     if kind == p.GEOM_SPHERE:
@@ -118,9 +128,10 @@ class FastChecker:
         pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.world.cid)
         base = _se3(pos, orn)
         entries = []
-        for k, (kind, dims, local_pos, local_orn) in enumerate(self.world.obstacle_shapes[name]):
-            local = _se3(local_pos, local_orn)
-            obj = pin.GeometryObject(f"obstacle/{name}_{k}", 0, 0, base * local, _shape(kind, dims))
+        for k, shape in enumerate(self.world.obstacle_shapes[name]):
+            local = _se3(shape.position, shape.orientation)
+            obj = pin.GeometryObject(f"obstacle/{name}_{k}", 0, 0, base * local,
+                                     _shape(shape.kind, shape.dims, shape.mesh_points))
             entries.append((self.geometry.addGeometryObject(obj), local))
             self._geom_link.append((body, -1))
             self._robot_of.append(None)

@@ -2,10 +2,13 @@
 and rigid props in a `CollisionWorld`, kept in step with the simulation, and its
 fast mirror for planners' searches (`fast`, planners/fast_collision.py).
 
-`sync()` copies the simulated joint angles (arms and fingers) and prop poses into
-the collision world; a plan then moves only the joints it plans. The towel is not
-part of the model: it is soft and lies on the table, which is. A rigid object held
-in a gripper is attached to that arm's flange (`attach_held`) so plans carry it.
+`sync()` (every motion calls it before planning) copies the simulated joint angles
+(arms and fingers) and prop poses into the collision world, and adds the scene's
+props that are new since the last sync; a plan then moves only the joints it plans.
+The towel is not part of the model: it is soft and lies on the table, which is. A
+free prop that one gripper holds (`Gripper.holds`: both fingers touch it) is
+attached to that arm's flange while it is held, so plans carry it; one held by both
+grippers stays put (neither arm alone may move it).
 """
 from __future__ import annotations
 
@@ -31,19 +34,20 @@ class PlanningScene:
             self.world.add_obstacle_copy(name, sim, body)
         self._props: dict[str, int] = {}
         self.fast: FastChecker | None = None  # built below, once the exact world is complete
-        for body in scene.dynamic_bodies:
-            self.add_prop(scene.prop_names.get(body, f"prop{body}"), body)
+        self._add_new_props()
         # Reference posture: home, fingers at rest. What touches there always touches.
         for name, arm in scene.arms.items():
             self.world.set_joints(name, scene.home[name])
         self.world.allow_reference_contacts()
         self.fast = FastChecker(self.world)
 
-    def add_prop(self, name: str, sim_body: int) -> None:
-        self._props[name] = sim_body
-        self.world.add_obstacle_copy(name, self.scene.world.cid, sim_body)
-        if self.fast is not None:
-            self.fast.add_obstacle(name)
+    def _add_new_props(self) -> None:
+        for name, prop in self.scene.props.items():
+            if prop.planned and name not in self._props:
+                self._props[name] = prop.body
+                self.world.add_obstacle_copy(name, self.scene.world.cid, prop.body)
+                if self.fast is not None:
+                    self.fast.add_obstacle(name)
 
     def set_joints(self, arm: str, q) -> None:
         """Put an arm's planned joints at `q` in both checkers."""
@@ -51,8 +55,12 @@ class PlanningScene:
         self.fast.set_joints(arm, q)
 
     def sync(self) -> None:
-        """Copy the simulated robot joints (fingers included) and prop poses."""
+        """Copy the simulated robot joints (fingers included) and prop poses, add new
+        props, and attach each prop held by one gripper to that arm."""
         sim = self.scene.world.cid
+        self._add_new_props()
+        for name in [n for n in self.world.attachments if n in self._props]:
+            self.world.detach(name)
         for name, arm in self.scene.arms.items():
             robot = self.world.robots[name]
             states = p.getJointStates(arm.body, robot.all_joints, physicsClientId=sim)
@@ -63,9 +71,17 @@ class PlanningScene:
             pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=sim)
             p.resetBasePositionAndOrientation(self.world.obstacles[name], pos, orn, physicsClientId=self.world.cid)
             self.fast.move_obstacle(name, pos, orn)
+        for name, body in self._props.items():
+            spec = self.scene.props[name].spec
+            if spec is not None and spec.fixed:
+                continue
+            holders = [side for side, g in self.scene.grippers.items() if g.holds(body)]
+            if len(holders) == 1:
+                self.world.attach(name, name, holders[0], self.scene.arms[holders[0]].flange_link)
 
-    def attach_held(self, prop_name: str, arm: str) -> None:
-        self.world.attach(prop_name, prop_name, arm, self.scene.arms[arm].flange_link)
+    def attached(self) -> dict[str, str]:
+        """Props carried by an arm in the plans: name -> arm."""
+        return {name: a.robot for name, a in self.world.attachments.items()}
 
     def gripper_touching(self, arm: str, obstacle: str) -> frozenset:
         """An allowed-pair set letting `arm`'s gripper touch `obstacle` (a poke)."""

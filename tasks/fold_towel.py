@@ -25,7 +25,7 @@ from app.behaviours.fold import carry_and_lay, edge_fold
 from app.behaviours.in_hand import Do
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
 from app.sim.cloth_metrics import FoldMetrics, fold_metrics
-from app.sim.scene import TableConfig
+from app.scene import TableConfig
 from app.sim.towel import TowelConfig
 from app.task_api import Condition, Task, Verdict
 from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config

@@ -77,7 +77,8 @@ class PassTowel(Task):
 
     def setup(self, ctx):
         scene = ctx.scene
-        self.watches = {side: StillnessWatch(scene.world, scene.arms[side]) for side in (GIVER, RECEIVER)}
+        self.watches = {side: StillnessWatch(ctx, scene.arms[side], f"{side}_arm_motion_deg")
+                        for side in (GIVER, RECEIVER)}
         self.pass_started_s = self.pass_ended_s = None
 
     def build_tree(self, ctx):

@@ -13,14 +13,17 @@ towel node at least 5 cm above the table after the hold, and no jam: the
 gripper-table force never above TABLE_FORCE_LIMIT_N (the damage threshold) and the
 palm never on the table.
 """
+from functools import partial
+
 import numpy as np
 import py_trees
+import pybullet as p
 
 from app.behaviours import DetectTowel, WaitSim
 from app.behaviours.pinch import pinch_point
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, lift_together, poke_and_pinch
 from app.gripper.layer_pinch import PinchRule
-from app.sim.contact_monitor import ContactMonitor
+from app.sim.contact_monitor import contact_force_n
 from app.sim.towel import TowelConfig
 from app.task_api import Condition, Task, Verdict
 from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config
@@ -58,23 +61,16 @@ class PickTowel(Task):
         return towel_scene_config(c, towel, pinch_rule=rule)
 
     def setup(self, ctx):
-        scene = ctx.scene
-        self.monitors = {}
+        scene, cid = ctx.scene, ctx.world.cid
         for side in SIDES:
             gripper = scene.grippers[side]
             if not ctx.conditions["lateral_compliance"]:
                 gripper.lock_lateral(True)
             links = set(gripper.link_ids.values()) | {gripper.palm_link}
-            self.monitors[side] = ContactMonitor(scene.world.cid, gripper.body, links, scene.table)
-            scene.world.add_period_hook(self.monitors[side].sample)
-        self.palm_on_table = False
-        scene.world.add_period_hook(lambda: self._watch_palm(scene))
-
-    def _watch_palm(self, scene):
-        import pybullet as p
-        for gripper in scene.grippers.values():
-            if p.getContactPoints(gripper.body, scene.table, gripper.palm_link, -1, physicsClientId=scene.world.cid):
-                self.palm_on_table = True
+            ctx.record(f"table_force_{side}_n", partial(contact_force_n, cid, gripper.body, links, scene.table))
+        palms = [(g.body, g.palm_link) for g in scene.grippers.values()]
+        ctx.record("palm_on_table", lambda: any(bool(p.getContactPoints(body, scene.table, palm, -1,
+                                                                        physicsClientId=cid)) for body, palm in palms))
 
     def build_tree(self, ctx):
         scene, c = ctx.scene, ctx.conditions
@@ -107,9 +103,10 @@ class PickTowel(Task):
             metrics[f"friction_limit_{side}_n"] = grasp.friction_limit_n(side)
             metrics[f"layer_{side}_mm"] = 1000 * pinch.thickness_m if pinch else 0.0
             metrics[f"slipped_{side}_mm"] = 1000 * pinch.slipped_m if pinch else 0.0
-            metrics[f"peak_table_force_{side}_n"] = self.monitors[side].peak_n
-        metrics["peak_table_force_n"] = max(m.peak_n for m in self.monitors.values())
-        metrics["palm_touched_table"] = float(self.palm_on_table)
+            metrics[f"peak_table_force_{side}_n"] = max(ctx.signals[f"table_force_{side}_n"].max(), 0.0)
+        metrics["peak_table_force_n"] = max(metrics[f"peak_table_force_{side}_n"] for side in SIDES)
+        palm_on_table = ctx.signals["palm_on_table"].max() > 0
+        metrics["palm_touched_table"] = float(palm_on_table)
         board = py_trees.blackboard.Client(name="pick_towel judge")
         board.register_key("towel_detection", access=py_trees.common.Access.READ)
         if board.exists("towel_detection"):
@@ -117,5 +114,5 @@ class PickTowel(Task):
             errors = [min(np.linalg.norm(point[:2] - t[:2]) for t in truth.values())
                       for point in board.towel_detection.edge_midpoints_world.values()]
             metrics["detection_error_mm"] = 1000 * float(max(errors))
-        no_jam = metrics["peak_table_force_n"] <= TABLE_FORCE_LIMIT_N and not self.palm_on_table
+        no_jam = metrics["peak_table_force_n"] <= TABLE_FORCE_LIMIT_N and not palm_on_table
         return Verdict(all(held.values()) and lift >= MIN_LIFT_M and no_jam, metrics)

@@ -26,23 +26,21 @@ import math
 import numpy as np
 import py_trees
 import pybullet as p
-from py_trees.common import Status
 
 from app.behaviours import MoveArmToPose, MoveLinear, SetGripperMode, WaitSim
 from app.behaviours.in_hand import Do, StillnessWatch, SwingLateral
 from app.gripper.modes import AbAd
 from app.gripper.params import FINGERS
-from app.sim.scene import FLANGE_DOWN
-from app.sim.vessels import (CupSpec, LiquidSpec, body_positions, cup_tilt_deg, fill_cup, inside_container,
-                             make_container, make_cup)
+from app.scene import FLANGE_DOWN
+from app.sim.vessels import ContainerSpec, CupSpec, LiquidSpec, body_positions, cup_tilt_deg, fill_cup, inside_container
 from app.spatial import Pose, quat_to_matrix, rpy_to_quat
 from app.task_api import Condition, Task, Verdict
-from planners.planning_scene import planning_scene
 
 SIDE = "right"
 CUP_XY = (0.42, -0.12)
 TARGET_XY = (0.42, -0.40)
 CUP = CupSpec(inner_bottom_radius_m=0.024, inner_rim_radius_m=0.040, inner_depth_m=0.045)
+TARGET = ContainerSpec()
 LATERAL_RANGE_DEG = 35.0      # the joint's stops
 PRESS_DEG = 5.0               # commands reach this far past a stop, so the load cannot lift the finger off it
 POUR_HEIGHT_M = 0.30          # lateral axis above the target's bottom during the pour
@@ -75,20 +73,6 @@ def rim_below_axis(geometry, cup: CupSpec, root_rad: float) -> float:
     return ((r_pip - rim) * math.cos(flare) - face + z_pip * math.sin(flare)) / math.sin(flare)
 
 
-class AttachCup(py_trees.behaviour.Behaviour):
-    """The grasped cup moves with the arm in the planning scene from now on."""
-
-    def __init__(self, name, scene):
-        super().__init__(name)
-        self.scene = scene
-
-    def update(self):
-        ps = planning_scene(self.scene)
-        ps.sync()
-        ps.attach_held("cup", SIDE)
-        return Status.SUCCESS
-
-
 class Pour(Task):
     name = "pour"
     description = "Pick a cup of spheres and empty it into a target by finger swing alone, arm still."
@@ -105,18 +89,17 @@ class Pour(Task):
         scene, cid = ctx.scene, ctx.world.cid
         c = ctx.conditions
         top = scene.table_top_z
-        self.cup = make_cup(cid, (CUP_XY[0] + c["cup_x_offset_m"], CUP_XY[1] + c["cup_y_offset_m"], top), CUP)
-        self.target = make_container(cid, (TARGET_XY[0], TARGET_XY[1], top))
+        self.cup = scene.add_prop("cup", CUP, (CUP_XY[0] + c["cup_x_offset_m"], CUP_XY[1] + c["cup_y_offset_m"], top))
+        self.target = scene.add_prop("target", TARGET, (TARGET_XY[0], TARGET_XY[1], top))
         self.liquid = fill_cup(cid, self.cup, LiquidSpec(count=int(c["particles"])))
-        scene.dynamic_bodies.append(self.cup.body)
-        scene.prop_names[self.cup.body] = "cup"
-        scene.loose_bodies.extend(self.liquid)
+        for i, body in enumerate(self.liquid):  # the planner ignores the drops, as it does the towel
+            scene.adopt_prop(f"liquid_{i}", body, planned=False)
         gripper = scene.grippers[SIDE]
         free = bool(c["lateral_compliance"])
         gripper.lock_lateral(not free)
         # The swing available: the whole range, or none when the limiter pins it.
         self.swing = (-LATERAL_RANGE_DEG, LATERAL_RANGE_DEG) if free else (0.0, 0.0)
-        self.watch = StillnessWatch(ctx.world, scene.arms[SIDE], lambda: cup_tilt_deg(cid, self.cup))
+        self.watch = StillnessWatch(ctx, scene.arms[SIDE])
 
     def _palm_pose(self, lateral_axis_point) -> Pose:
         """Palm (= flange) pose putting the finger-root line at a world point, rolled
@@ -126,6 +109,11 @@ class Pour(Task):
         root = np.array([0, 0, self.scene.grippers[SIDE].params.geometry.palm_size_m[2]])
         position = np.asarray(lateral_axis_point) - quat_to_matrix(orientation) @ root
         return Pose(tuple(position), orientation)
+
+    def _start_watching(self, ctx):
+        """From the pour on: the arm's stillness and the cup's tilt, as signals."""
+        self.watch.start()
+        ctx.record("cup_tilt_deg", lambda: cup_tilt_deg(ctx.world.cid, self.cup))
 
     def build_tree(self, ctx):
         scene = self.scene = ctx.scene
@@ -150,11 +138,10 @@ class Pour(Task):
             MoveLinear("down around the cup", scene, SIDE, (0, 0, -0.08), may_touch=("cup",), speed_scale=0.1),
             SetGripperMode("grasp the cup", gripper, grasp),
             WaitSim("squeeze", scene.world, 0.5),
-            AttachCup("hold the cup", scene),
             MoveLinear("lift", scene, SIDE, (0, 0, LIFT_M), speed_scale=0.05),
             MoveArmToPose("over the target", scene, SIDE, self._palm_pose(over_target)),
             WaitSim("liquid calms", scene.world, 0.5),
-            Do("arm still from here", self.watch.start),
+            Do("arm still from here", lambda: self._start_watching(ctx)),
             SwingLateral("swing the fingers", gripper, grasp, {f: (start, end) for f in FINGERS},
                          ctx.conditions["pour_time_s"]),
             WaitSim("liquid lands", scene.world, DRAIN_S),
@@ -163,15 +150,13 @@ class Pour(Task):
     def judge(self, ctx):
         cid = ctx.world.cid
         positions = body_positions(cid, self.liquid)
-        inside = inside_container(self.target, positions)
+        inside = inside_container(TARGET, self.target.pose().position, positions)
         fraction = float(inside.mean())
-        cup_z = p.getBasePositionAndOrientation(self.cup.body, physicsClientId=cid)[0][2]
-        gripper = ctx.scene.grippers[SIDE]
-        held = bool(p.getContactPoints(gripper.body, self.cup.body, physicsClientId=cid)) and \
-            cup_z > ctx.scene.table_top_z + 0.05
+        held = ctx.scene.grippers[SIDE].holds(self.cup) and self.cup.lowest_point_z() > ctx.scene.table_top_z + 0.05
         motion = self.watch.max_motion_deg
+        tilt = ctx.signals.get("cup_tilt_deg")
         metrics = {"fraction_poured": fraction, "max_arm_joint_motion_deg": motion,
-                   "tilt_reached_deg": max(self.watch.max_sample, 0.0), "cup_held": float(held),
+                   "tilt_reached_deg": max(tilt.max(), 0.0) if tilt is not None else 0.0, "cup_held": float(held),
                    "spilled_fraction": float(np.mean(~inside & (positions[:, 2] < ctx.scene.table_top_z + 0.02)))}
         success = fraction >= MIN_FRACTION and held and motion < MAX_ARM_MOTION_DEG
         return Verdict(success, metrics)

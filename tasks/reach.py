@@ -8,7 +8,7 @@ simulator has them when the tree finishes.
 import numpy as np
 
 from app.behaviours import MoveBothArms
-from app.sim.scene import FLANGE_DOWN
+from app.scene import FLANGE_DOWN
 from app.spatial import Pose, matrix_to_quat, quat_to_matrix
 from app.task_api import Condition, Task, Verdict
 

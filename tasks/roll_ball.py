@@ -27,7 +27,7 @@ import py_trees
 from app.behaviours import WaitSim
 from app.behaviours.in_hand import HandedProp, SwingLateral
 from app.gripper.modes import AbAd
-from app.sim.props import make_ball
+from app.sim.props import Ball
 from app.spatial import quat_to_matrix
 from app.task_api import Condition, Task, Verdict
 
@@ -59,10 +59,9 @@ class RollBall(Task):
     time_limit_s = 20.0
 
     def setup(self, ctx):
-        cid = ctx.world.cid
         centre = (BALL_CENTRE_XY[0] + ctx.conditions["ball_x_offset_m"], BALL_CENTRE_XY[1],
                   ctx.scene.table_top_z + BALL_HEIGHT_M)
-        self.prop = HandedProp(ctx, SIDE, make_ball(cid, centre, BALL_RADIUS_M), "ball")
+        self.prop = HandedProp(ctx, SIDE, "ball", Ball(radius_m=BALL_RADIUS_M), centre)
 
     def build_tree(self, ctx):
         scene = ctx.scene
@@ -79,7 +78,7 @@ class RollBall(Task):
 
     def judge(self, ctx):
         gripper = ctx.scene.grippers[SIDE]
-        held = gripper.pinches(self.prop.body)
+        held = gripper.holds(self.prop.prop)
         metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "rotation_deg": float("nan"), "rotation_about_approach_deg": float("nan"),
                    "translation_mm": float("nan")}

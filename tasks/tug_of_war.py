@@ -13,8 +13,8 @@ from py_trees.common import ParallelPolicy, Status
 
 from app.behaviours import MoveBothArms, MoveBothLinear, MoveLinear, SetGripperMode, WaitSim
 from app.gripper.modes import AbAd, Open
-from app.sim.props import make_sensor_rod, rod_axial_force
-from app.sim.scene import FLANGE_DOWN
+from app.sim.props import SensorRod, rod_axial_force
+from app.scene import FLANGE_DOWN
 from app.spatial import Pose
 from app.task_api import Condition, Task, Verdict
 
@@ -68,9 +68,7 @@ class TugOfWar(Task):
         self.scene, self.cid, self.curve, self.start = scene, cid, [], {"y": 0.0}
         z = scene.table_top_z + ROD_HEIGHT_M
         centre = (ROD_CENTRE[0] + ctx.conditions["rod_x_offset_m"], ROD_CENTRE[1], z)
-        self.rod = make_sensor_rod(cid, Pose(centre))
-        scene.dynamic_bodies.append(self.rod.body)
-        scene.prop_names[self.rod.body] = "rod"
+        self.rod = scene.add_prop("rod", SensorRod(), centre)
         self.holder = p.createConstraint(self.rod.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
                                          p.getBasePositionAndOrientation(self.rod.body, physicsClientId=cid)[0],
                                          physicsClientId=cid)
@@ -111,8 +109,7 @@ class TugOfWar(Task):
 
     def judge(self, ctx):
         cid = ctx.world.cid
-        held = {side: bool(p.getContactPoints(g.body, self.rod.body, physicsClientId=cid))
-                for side, g in ctx.scene.grippers.items()}
+        held = {side: g.holds(self.rod) for side, g in ctx.scene.grippers.items()}
         z = p.getBasePositionAndOrientation(self.rod.body, physicsClientId=cid)[0][2]
         forces = [abs(f) for _, f in self.curve]
         metrics = {"peak_force_n": max(forces) if forces else float("nan"),

@@ -20,7 +20,7 @@ import pybullet as p
 from app.behaviours import WaitSim
 from app.behaviours.in_hand import HandedProp, SwingLateral
 from app.gripper.modes import AbAd
-from app.sim.props import make_pen
+from app.sim.props import Pen
 from app.spatial import quat_to_matrix
 from app.task_api import Condition, Task, Verdict
 
@@ -47,10 +47,9 @@ class TurnPen(Task):
     time_limit_s = 20.0
 
     def setup(self, ctx):
-        cid = ctx.world.cid
         centre = (PEN_CENTRE_XY[0] + ctx.conditions["pen_x_offset_m"], PEN_CENTRE_XY[1],
                   ctx.scene.table_top_z + PEN_HEIGHT_M)
-        self.prop = HandedProp(ctx, SIDE, make_pen(cid, centre), "pen")
+        self.prop = HandedProp(ctx, SIDE, "pen", Pen(), centre)
 
     def build_tree(self, ctx):
         scene = ctx.scene
@@ -66,7 +65,7 @@ class TurnPen(Task):
     def judge(self, ctx):
         cid = ctx.world.cid
         gripper = ctx.scene.grippers[SIDE]
-        held = gripper.pinches(self.prop.body)
+        held = gripper.holds(self.prop.prop)
         metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "roll_deg": float("nan"), "tilt_deg": float("nan"), "drop_mm": float("nan")}
         motion = self.prop.motion_since_start()

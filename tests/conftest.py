@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from app.sim.scene import build_scene
+from app.scene import build_scene
 from app.sim.world import World
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,14 +51,13 @@ def scene():
 def wall_scene():
     """The dual-arm scene with a 27 cm wall across the table at x = 0.40 m, added
     after the planning scene (and its fast checker) was built: (scene, planning scene)."""
-    import pybullet as p
+    from app.sim.props import Box
     from planners.planning_scene import planning_scene
     w = World()
     scene = build_scene(w)
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.005, 0.45, 0.135], physicsClientId=w.cid)
-    wall = p.createMultiBody(0, shape, -1, [0.40, 0.0, scene.table_top_z + 0.135], physicsClientId=w.cid)
     ps = planning_scene(scene)
-    ps.add_prop("wall", wall)
+    wall = Box((0.01, 0.90, 0.27), fixed=True)
+    scene.add_prop("wall", wall, scene.on_table(wall, 0.40, 0.0))
     ps.sync()
     yield scene, ps
     w.close()

@@ -1,6 +1,6 @@
 import numpy as np
 
-from app.sim.scene import FLANGE_DOWN
+from app.scene import FLANGE_DOWN
 from app.spatial import Pose
 from tasks.reach import Reach, flange_target
 from app.task_api.conditions import resolve
@@ -41,7 +41,7 @@ def test_commands_are_clipped_to_joint_limits(scene):
 
 
 def test_position_control_holds_the_arm_against_gravity(world):
-    from app.sim.scene import build_scene
+    from app.scene import build_scene
     s = build_scene(world)
     home = s.arms["left"].flange_pose()
     world.run_for(2.0)
@@ -50,7 +50,7 @@ def test_position_control_holds_the_arm_against_gravity(world):
 
 
 def test_reached_judges_rest_by_the_velocity_it_is_given(world):
-    from app.sim.scene import build_scene
+    from app.scene import build_scene
     s = build_scene(world)
     arm = s.arms["left"]
     world.run_for(0.5)

@@ -9,7 +9,7 @@ import pytest
 from app.gripper.modes import AbAd, Holding, Open, Power, Pressures, Vent
 from app.gripper.params import FINGERS
 from app.gripper.stand import mount_on_stand
-from app.sim.scene import FLANGE_DOWN
+from app.scene import FLANGE_DOWN
 from app.spatial import Pose, quat_to_matrix
 
 STAND = Pose((0.0, 0.0, 0.6), FLANGE_DOWN)  # palm facing down, as on the arm

@@ -86,7 +86,7 @@ def test_linear_maps_are_the_torque_laws_equilibrium(world):
 
 
 def test_bellow_spheres_follow_the_joint_angle_in_proportion(world):
-    from app.sim.scene import build_scene
+    from app.scene import build_scene
     scene = build_scene(world)
     bodies_before = p.getNumBodies(physicsClientId=world.cid)
     assert not scene.bellows  # headless and unwatched: not drawn, no cost

@@ -7,7 +7,7 @@ import pytest
 from py_trees.common import Status
 
 from app.behaviours import MoveArmToPose, MoveLinear
-from app.sim.scene import FLANGE_DOWN, build_scene
+from app.scene import FLANGE_DOWN, build_scene
 from app.spatial import Pose
 from app.trials.seeding import seed_everything
 from planners.ompl_planner import PlannerSettings, edge_valid, plan_joint_path

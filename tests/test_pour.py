@@ -6,21 +6,26 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from app.sim.vessels import (Container, ContainerSpec, CupSpec, LiquidSpec, body_positions, cup_tilt_deg, fill_cup,
-                             inside_container, make_cup)
+from app.sim.props import Prop
+from app.sim.vessels import ContainerSpec, CupSpec, LiquidSpec, body_positions, cup_tilt_deg, fill_cup, inside_container
+from app.spatial import Pose
 from app.trials.batch import run_jobs
 from app.trials.registry import TaskRef
 
 
+def _cup(world, spec):
+    return Prop("cup", spec.build(world.cid, Pose((0.0, 0.0, 0.0))), spec, world.cid)
+
+
 def test_container_counts_only_points_inside_its_walls_and_below_its_rim():
-    box = Container(body=-1, spec=ContainerSpec(inner_half_m=(0.08, 0.05), wall_height_m=0.05), centre=(1.0, 0.0, 0.7))
+    spec = ContainerSpec(inner_half_m=(0.08, 0.05), wall_height_m=0.05, wall_m=0.005)
     points = [(1.0, 0.0, 0.71), (1.07, 0.04, 0.74), (1.09, 0.0, 0.71), (1.0, 0.06, 0.71), (1.0, 0.0, 0.76)]
-    assert inside_container(box, points).tolist() == [True, True, False, False, False]
+    assert inside_container(spec, (1.0, 0.0, 0.695), points).tolist() == [True, True, False, False, False]
 
 
 def test_filled_cup_settles_upright_with_all_its_liquid_inside(world):
     spec = CupSpec()
-    cup = make_cup(world.cid, (0.0, 0.0, 0.0), spec)
+    cup = _cup(world, spec)
     floor = p.createCollisionShape(p.GEOM_BOX, halfExtents=[1, 1, 0.01], physicsClientId=world.cid)
     p.createMultiBody(0, floor, -1, [0, 0, -0.01], physicsClientId=world.cid)
     liquid = fill_cup(world.cid, cup, LiquidSpec(count=36))
@@ -33,7 +38,7 @@ def test_filled_cup_settles_upright_with_all_its_liquid_inside(world):
 
 
 def test_too_much_liquid_for_the_cup_is_refused(world):
-    cup = make_cup(world.cid, (0.0, 0.0, 0.0))
+    cup = _cup(world, CupSpec())
     with pytest.raises(ValueError, match="do not fit"):
         fill_cup(world.cid, cup, LiquidSpec(count=400))
 

@@ -6,7 +6,7 @@ import pytest
 
 from app.perception.towel_detection import detect_towel
 from app.sim.camera import CameraConfig
-from app.sim.scene import SceneConfig, build_scene
+from app.scene import SceneConfig, build_scene
 from app.sim.towel import TowelConfig
 from app.sim.world import World
 from app.trials.batch import BatchSpec, read_records, run_batch

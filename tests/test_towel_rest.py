@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pybullet as p
 
-from app.sim.scene import FLANGE_DOWN, SceneConfig, build_scene
+from app.scene import FLANGE_DOWN, SceneConfig, build_scene
 from app.sim.towel import TowelConfig
 from app.sim.world import World
 from app.spatial import Pose

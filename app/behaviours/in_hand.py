@@ -14,7 +14,7 @@ from app.behaviours.gripper_commands import GripperRamp, SetGripperMode
 from app.behaviours.perception import WaitSim
 from app.gripper.modes import AbAd
 from app.sim.props import hold_in_place
-from app.sim.scene import FLANGE_DOWN
+from app.scene import FLANGE_DOWN
 from app.spatial import Pose, quat_to_matrix, rotation_vector
 
 
@@ -47,30 +47,22 @@ class LetGo(py_trees.behaviour.Behaviour):
 
 
 class StillnessWatch:
-    """From `start()` on, once per control period: the largest excursion of any of
-    the arm's joints from where they were at the start (rad), and the largest value
-    of an optional `sampler()` (say, a cup's tilt)."""
+    """From `start()` on, the largest excursion of any of the arm's joints from where
+    they were at the start, recorded once per control period as the signal `name`
+    (deg) on the task context."""
 
-    def __init__(self, world, arm, sampler: Callable[[], float] | None = None):
-        self.arm, self.sampler = arm, sampler
-        self.q0: np.ndarray | None = None
-        self.max_motion_rad = 0.0
-        self.max_sample = float("-inf")
-        world.add_period_hook(self.sample)
+    def __init__(self, ctx, arm, name: str = "arm_motion_deg"):
+        self.ctx, self.arm, self.name = ctx, arm, name
+        self.signal = None
 
     def start(self) -> None:
-        self.q0 = self.arm.joint_positions()
-
-    def sample(self) -> None:
-        if self.q0 is None:
-            return
-        self.max_motion_rad = max(self.max_motion_rad, float(np.max(np.abs(self.arm.joint_positions() - self.q0))))
-        if self.sampler is not None:
-            self.max_sample = max(self.max_sample, self.sampler())
+        q0 = self.arm.joint_positions()
+        excursion = lambda: float(np.degrees(np.max(np.abs(self.arm.joint_positions() - q0))))  # noqa: E731
+        self.signal = self.ctx.record(self.name, excursion)
 
     @property
     def max_motion_deg(self) -> float:
-        return float(np.degrees(self.max_motion_rad)) if self.q0 is not None else float("nan")
+        return self.signal.max() if self.signal is not None else float("nan")
 
 
 class Do(py_trees.behaviour.Behaviour):
@@ -87,15 +79,15 @@ class Do(py_trees.behaviour.Behaviour):
 
 class HandedProp:
     """A prop handed over to one gripper and then moved by its fingers only: held in
-    place until the pinch, pinched palm-down from above, then let go of by the
-    'hand'; `record_start()` starts the arm-stillness watch and notes the prop's pose."""
+    place (at `pose`) until the pinch, pinched palm-down from above, then let go of by
+    the 'hand'; `record_start()` starts the arm-stillness watch and notes the prop's pose."""
 
-    def __init__(self, ctx, side: str, body: int, name: str):
-        self.side, self.body, self.name, self.cid = side, body, name, ctx.world.cid
-        ctx.scene.dynamic_bodies.append(body)
-        ctx.scene.prop_names[body] = name
-        self.holder = hold_in_place(self.cid, body)
-        self.watch = StillnessWatch(ctx.world, ctx.scene.arms[side])
+    def __init__(self, ctx, side: str, name: str, spec, pose):
+        self.side, self.name, self.cid = side, name, ctx.world.cid
+        self.prop = ctx.scene.add_prop(name, spec, pose)
+        self.body = self.prop.body
+        self.holder = hold_in_place(self.cid, self.body)
+        self.watch = StillnessWatch(ctx, ctx.scene.arms[side])
         self.start_pose = None
 
     def record_start(self) -> None:

@@ -13,7 +13,7 @@ import time
 import pybullet as p
 
 from app.gripper.modes import AbAd
-from app.sim.scene import build_scene
+from app.scene import build_scene
 from app.sim.world import World
 
 

@@ -19,10 +19,10 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pybullet as p
 
 from app.behaviours import MoveArmToJoints
-from app.sim.scene import FLANGE_DOWN, build_scene
+from app.sim.props import Box
+from app.scene import FLANGE_DOWN, build_scene
 from app.sim.world import World
 from app.task_api.task import TaskContext
 from app.spatial import Pose, matrix_to_quat, quat_to_matrix
@@ -79,9 +79,8 @@ def _scene(cluttered: bool):
     ps = planning_scene(scene)
     if cluttered:
         for i, ((x, y), half) in enumerate(CLUTTER):
-            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=world.cid)
-            body = p.createMultiBody(0, shape, -1, [x, y, scene.table_top_z + half[2]], physicsClientId=world.cid)
-            ps.add_prop(f"box{i}", body)
+            box = Box(tuple(2 * h for h in half), fixed=True)
+            scene.add_prop(f"box{i}", box, scene.on_table(box, x, y))
     ps.sync()
     ps.set_joints("right", scene.home["right"])
     return world, scene, ps

@@ -29,7 +29,7 @@ import pybullet as p
 
 from app.behaviours import FollowTrajectory
 from app.behaviours.arm_motion import arm_limits
-from app.sim.scene import SceneConfig, build_scene
+from app.scene import SceneConfig, build_scene
 from app.sim.towel import TowelConfig
 from app.sim.world import World, WorldConfig
 from app.task_api.conditions import resolve

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.sim.scene import FLANGE_DOWN
+from app.scene import FLANGE_DOWN
 from app.spatial import Pose
 
 # Palm facing down, 0.6 m above the floor, as the gripper hangs on the arm.

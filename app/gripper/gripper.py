@@ -179,9 +179,36 @@ class Gripper:
         return {finger_of[c[3]] for c in p.getContactPoints(self.body, body, physicsClientId=self.world.cid)
                 if c[3] in finger_of}
 
-    def pinches(self, body: int) -> bool:
-        """Both fingers touch `body` with their distal link or a pad (simulator contacts)."""
-        return self.fingers_touching(body) == set(FINGERS)
+    def holds(self, thing) -> bool:
+        """Both fingers touch `thing` (a body id, or a Prop) with a pad or their distal
+        link (simulator contacts of the last step). What counts as held for every
+        built-in judge: one finger, or the palm, touching is not a hold."""
+        return self.fingers_touching(getattr(thing, "body", thing)) == set(FINGERS)
+
+    # --- geometry ----------------------------------------------------------------------
+    @property
+    def tcp_offset_m(self) -> float:
+        """Flange to tool centre point, along the flange z axis (0.165 m): where the
+        fingertips meet in a pinch. `frame="tcp"` in arm motions means this point,
+        with the flange's orientation."""
+        return self.params.geometry.tcp_offset_m
+
+    @property
+    def fingertip_reach_m(self) -> float:
+        """Flange to the fingertips with the fingers straight (0.177 m): how far below
+        a palm-down flange the gripper reaches. Open fingers splay and reach less."""
+        g = self.params.geometry
+        return g.palm_size_m[2] + g.axis_offset_m + g.proximal_length_m + g.distal_length_m
+
+    @staticmethod
+    def frame_axes(orientation) -> dict[str, np.ndarray]:
+        """The world direction of each gripper axis for a flange orientation (the
+        gripper frame is the flange frame): x = the closing direction (finger a sits
+        at -x and closes towards +x), y = across the fingers (the lateral swing moves
+        the tips along it), z = from the palm towards the fingertips. With
+        `FLANGE_DOWN`: x -> world +x, y -> world -y, z -> world -z."""
+        r = quat_to_matrix(orientation)
+        return {"x": r[:, 0], "y": r[:, 1], "z": r[:, 2]}
 
     def to_gripper_frame(self, point_world) -> np.ndarray:
         palm = self.palm_pose()

@@ -36,10 +36,10 @@ def check_health(scene) -> None:
             raise PhysicsError("towel node positions are not finite")
         if np.max(np.linalg.norm(nodes, axis=1)) > MAX_DISTANCE_M:
             raise PhysicsError("towel nodes flew off: the soft body exploded")
-    for body in scene.dynamic_bodies + scene.loose_bodies:
-        pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-        lin, _ = p.getBaseVelocity(body, physicsClientId=cid)
+    for name, prop in scene.props.items():
+        pos, _ = p.getBasePositionAndOrientation(prop.body, physicsClientId=cid)
+        lin, _ = p.getBaseVelocity(prop.body, physicsClientId=cid)
         if not all(math.isfinite(c) for c in pos + lin):
-            raise PhysicsError(f"body {body} state is not finite")
+            raise PhysicsError(f"prop '{name}' state is not finite")
         if math.dist(pos, (0, 0, 0)) > MAX_DISTANCE_M or math.hypot(*lin) > MAX_BODY_SPEED_M_S:
-            raise PhysicsError(f"body {body} flew off (at {pos}, speed {math.hypot(*lin):.1f} m/s)")
+            raise PhysicsError(f"prop '{name}' flew off (at {pos}, speed {math.hypot(*lin):.1f} m/s)")

@@ -16,11 +16,15 @@ import numpy as np
 import pybullet as p
 import trimesh
 
-from app.spatial import quat_to_matrix, rpy_to_quat
+from app.sim.props import PropSpec
+from app.spatial import Pose, quat_to_matrix, rpy_to_quat
 
 
-@dataclass(frozen=True)
-class CupSpec:
+@dataclass(frozen=True, kw_only=True)
+class CupSpec(PropSpec):
+    """A flared cup; its frame is the outside bottom centre, z up its axis (the
+    body's base pose, which PyBullet reports, is its centre of mass: `com_height_m`
+    above that)."""
     inner_bottom_radius_m: float = 0.024
     inner_rim_radius_m: float = 0.032      # flared like a drinking cup (9 deg)
     inner_depth_m: float = 0.050
@@ -29,6 +33,7 @@ class CupSpec:
     sides: int = 16                        # the wall is a polygon of this many flat panels
     mass_kg: float = 0.040
     friction: float = 0.8
+    rgba: tuple[float, float, float, float] = (0.85, 0.85, 0.95, 1.0)
 
     @property
     def flare_rad(self) -> float:
@@ -38,17 +43,34 @@ class CupSpec:
     def height_m(self) -> float:
         return self.bottom_m + self.inner_depth_m
 
+    @property
+    def rest_height_m(self) -> float:
+        return 0.0
+
+    @property
+    def com_height_m(self) -> float:
+        """Centre of mass above the outside bottom."""
+        parts = _cup_parts(self)
+        volumes = np.array([v for *_, v in parts])
+        return float(np.dot(volumes, [pos[2] for _, _, pos, _, _ in parts]) / volumes.sum())
+
     def outer_radius_at(self, height_m: float) -> float:
         """Outer wall radius (to a panel's face) at a height above the outside bottom."""
         z = min(max(height_m - self.bottom_m, 0.0), self.inner_depth_m)
         return self.inner_bottom_radius_m + z * math.tan(self.flare_rad) + self.wall_m / math.cos(self.flare_rad)
 
-
-@dataclass(frozen=True)
-class Cup:
-    body: int
-    spec: CupSpec
-    com_height_m: float   # centre of mass above the outside bottom
+    def build(self, cid: int, pose: Pose) -> int:
+        parts = _cup_parts(self)
+        com_z = self.com_height_m
+        collision = p.createCollisionShapeArray(**_shape_arrays(parts, (0, 0, com_z)), physicsClientId=cid)
+        visual = _visual_mesh(cid, parts, (0, 0, com_z), self.rgba)
+        position = p.multiplyTransforms(pose.position, pose.orientation, (0, 0, com_z), (0, 0, 0, 1))[0]
+        body = p.createMultiBody(0.0 if self.fixed else self.mass_kg, collision, visual, position, pose.orientation,
+                                 physicsClientId=cid)
+        # Friction anchors: without them a pinched cup creeps round the pinch axis under
+        # its own weight once tilted (PyBullet's static friction drifts; see props.py).
+        p.changeDynamics(body, -1, lateralFriction=self.friction, frictionAnchor=1, physicsClientId=cid)
+        return body
 
 
 def _cup_parts(spec: CupSpec):
@@ -70,30 +92,15 @@ def _cup_parts(spec: CupSpec):
     return parts
 
 
-def make_cup(cid: int, bottom_centre, spec: CupSpec = CupSpec(), rgba=(0.85, 0.85, 0.95, 1.0)) -> Cup:
-    """An upright cup whose outside bottom centre is at `bottom_centre` (world)."""
-    parts = _cup_parts(spec)
-    volumes = np.array([v for *_, v in parts])
-    com_z = float(np.dot(volumes, [pos[2] for _, _, pos, _, _ in parts]) / volumes.sum())
-    kw = _shape_arrays(parts, (0, 0, com_z))
-    collision = p.createCollisionShapeArray(**kw, physicsClientId=cid)
-    visual = _visual_mesh(cid, parts, (0, 0, com_z), rgba)
-    position = (bottom_centre[0], bottom_centre[1], bottom_centre[2] + com_z)
-    body = p.createMultiBody(spec.mass_kg, collision, visual, position, (0, 0, 0, 1), physicsClientId=cid)
-    # Friction anchors: without them a pinched cup creeps round the pinch axis under
-    # its own weight once tilted (PyBullet's static friction drifts; see props.py).
-    p.changeDynamics(body, -1, lateralFriction=spec.friction, frictionAnchor=1, physicsClientId=cid)
-    return Cup(body, spec, com_z)
-
-
-def cup_axis(cid: int, cup: Cup) -> tuple[np.ndarray, np.ndarray]:
-    """(outside bottom centre, unit axis towards the rim), world frame."""
+def cup_axis(cid: int, cup) -> tuple[np.ndarray, np.ndarray]:
+    """(outside bottom centre, unit axis towards the rim), world frame. `cup`: a Prop
+    whose spec is a CupSpec."""
     pos, orn = p.getBasePositionAndOrientation(cup.body, physicsClientId=cid)
     axis = quat_to_matrix(orn)[:, 2]
-    return np.asarray(pos) - cup.com_height_m * axis, axis
+    return np.asarray(pos) - cup.spec.com_height_m * axis, axis
 
 
-def cup_tilt_deg(cid: int, cup: Cup) -> float:
+def cup_tilt_deg(cid: int, cup) -> float:
     """Angle of the cup's axis from the vertical."""
     _, axis = cup_axis(cid, cup)
     return math.degrees(math.acos(float(np.clip(axis[2], -1.0, 1.0))))
@@ -108,7 +115,7 @@ class LiquidSpec:
     rgba: tuple = (0.2, 0.45, 0.95, 1.0)
 
 
-def fill_cup(cid: int, cup: Cup, liquid: LiquidSpec = LiquidSpec()) -> list[int]:
+def fill_cup(cid: int, cup, liquid: LiquidSpec = LiquidSpec()) -> list[int]:
     """Spheres stacked in layers inside the (upright) cup; let them settle before use."""
     bottom, _ = cup_axis(cid, cup)
     spec, r = cup.spec, liquid.radius_m
@@ -141,44 +148,44 @@ def fill_cup(cid: int, cup: Cup, liquid: LiquidSpec = LiquidSpec()) -> list[int]
     return bodies
 
 
-@dataclass(frozen=True)
-class ContainerSpec:
+@dataclass(frozen=True, kw_only=True)
+class ContainerSpec(PropSpec):
+    """A fixed open box; its frame is the outside bottom centre."""
     inner_half_m: tuple[float, float] = (0.08, 0.08)
     wall_height_m: float = 0.05
     wall_m: float = 0.005
+    fixed: bool = True
+    friction: float = 0.5   # PyBullet's default
+    rgba: tuple[float, float, float, float] = (0.35, 0.6, 0.35, 1.0)
+
+    @property
+    def rest_height_m(self) -> float:
+        return 0.0
+
+    def build(self, cid: int, pose: Pose) -> int:
+        hx, hy = self.inner_half_m
+        t, h = self.wall_m, self.wall_height_m
+        boxes = [((hx + t, hy + t, t / 2), (0, 0, t / 2)),
+                 ((t / 2, hy + t, h / 2), (hx + t / 2, 0, t + h / 2)),
+                 ((t / 2, hy + t, h / 2), (-hx - t / 2, 0, t + h / 2)),
+                 ((hx, t / 2, h / 2), (0, hy + t / 2, t + h / 2)), ((hx, t / 2, h / 2), (0, -hy - t / 2, t + h / 2))]
+        parts = [(p.GEOM_BOX, half, pos, (0, 0, 0, 1), 0.0) for half, pos in boxes]
+        collision = p.createCollisionShapeArray(**_shape_arrays(parts, (0, 0, 0)), physicsClientId=cid)
+        visual = _visual_mesh(cid, parts, (0, 0, 0), self.rgba)
+        body = p.createMultiBody(0.0 if self.fixed else self.mass_kg, collision, visual, pose.position,
+                                 pose.orientation, physicsClientId=cid)
+        p.changeDynamics(body, -1, lateralFriction=self.friction, physicsClientId=cid)
+        return body
 
 
-@dataclass(frozen=True)
-class Container:
-    body: int
-    spec: ContainerSpec
-    centre: tuple[float, float, float]   # inside bottom centre, world
-
-
-def make_container(cid: int, bottom_centre, spec: ContainerSpec = ContainerSpec(),
-                   rgba=(0.35, 0.6, 0.35, 1.0)) -> Container:
-    """A fixed open box standing on a surface at `bottom_centre` (its outside bottom)."""
-    hx, hy = spec.inner_half_m
-    t, h = spec.wall_m, spec.wall_height_m
-    boxes = [((hx + t, hy + t, t / 2), (0, 0, t / 2)),
-             ((t / 2, hy + t, h / 2), (hx + t / 2, 0, t + h / 2)), ((t / 2, hy + t, h / 2), (-hx - t / 2, 0, t + h / 2)),
-             ((hx, t / 2, h / 2), (0, hy + t / 2, t + h / 2)), ((hx, t / 2, h / 2), (0, -hy - t / 2, t + h / 2))]
-    parts = [(p.GEOM_BOX, half, pos, (0, 0, 0, 1), 0.0) for half, pos in boxes]
-    kw = _shape_arrays(parts, (0, 0, 0))
-    collision = p.createCollisionShapeArray(**kw, physicsClientId=cid)
-    visual = _visual_mesh(cid, parts, (0, 0, 0), rgba)
-    body = p.createMultiBody(0, collision, visual, bottom_centre, physicsClientId=cid)
-    inside = (bottom_centre[0], bottom_centre[1], bottom_centre[2] + t)
-    return Container(body, spec, inside)
-
-
-def inside_container(container: Container, points) -> np.ndarray:
-    """Which points (n x 3, world) are within the container's walls and below its rim."""
+def inside_container(spec: ContainerSpec, bottom_centre, points) -> np.ndarray:
+    """Which points (n x 3, world) are within an upright container's walls and below
+    its rim; `bottom_centre`: its outside bottom centre (world)."""
     points = np.atleast_2d(np.asarray(points, dtype=float))
-    offset = points - np.asarray(container.centre)
-    hx, hy = container.spec.inner_half_m
+    offset = points - np.add(bottom_centre, (0, 0, spec.wall_m))
+    hx, hy = spec.inner_half_m
     return ((np.abs(offset[:, 0]) <= hx) & (np.abs(offset[:, 1]) <= hy)
-            & (offset[:, 2] >= -0.001) & (offset[:, 2] <= container.spec.wall_height_m))
+            & (offset[:, 2] >= -0.001) & (offset[:, 2] <= spec.wall_height_m))
 
 
 def body_positions(cid: int, bodies) -> np.ndarray:

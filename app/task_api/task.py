@@ -9,12 +9,13 @@ part of the context on purpose.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import py_trees
 
-from app.sim.scene import Scene, SceneConfig
+from app.scene import Scene, SceneConfig
+from app.sim.signals import Signal, SignalRecorder
 from app.sim.world import World
 from app.task_api.conditions import Condition
 
@@ -33,6 +34,21 @@ class TaskContext:
     seed: int
     rng: np.random.Generator  # the task's own random stream, seeded from the trial seed
     debug_dir: str | None = None  # where behaviours may write debug images (--debug-dir)
+    recorder: SignalRecorder | None = None  # made on construction
+
+    def __post_init__(self):
+        if self.recorder is None:
+            self.recorder = SignalRecorder(self.world)
+
+    def record(self, name: str, fn: Callable[[], Any], every_s: float | None = None) -> Signal:
+        """Sample `fn()` from now on, every `every_s` simulated seconds (default: every
+        control period); the judge reads `ctx.signals[name]`, and the trial record
+        keeps the series with `--signals`."""
+        return self.recorder.record(name, fn, every_s)
+
+    @property
+    def signals(self) -> dict[str, Signal]:
+        return self.recorder.signals
 
 
 class Task:

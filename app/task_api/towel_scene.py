@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 
 from app.sim.camera import CameraConfig
-from app.sim.scene import SceneConfig
+from app.scene import SceneConfig
 from app.sim.towel import TowelConfig
 from app.task_api.conditions import Condition
 

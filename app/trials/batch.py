@@ -43,10 +43,11 @@ class BatchSpec:
     workers: int = 1
     resume: bool = False
     wall_limit_s: float = 600.0  # per trial; a hung trial is killed and recorded as an error
+    signals: bool = False        # keep each trial's recorded signals in its record
 
 
-def _trial_process(conn, ref: TaskRef, seed: int, overrides: dict) -> None:  # runs in the worker
-    record = run_trial(ref, seed, overrides).to_dict()
+def _trial_process(conn, ref: TaskRef, seed: int, overrides: dict, signals: bool) -> None:  # runs in the worker
+    record = run_trial(ref, seed, overrides, signals=signals).to_dict()
     try:
         conn.send(record)
         conn.close()
@@ -115,13 +116,14 @@ def _run_pool(spec: BatchSpec, todo: deque, progress: bool) -> list[TrialRecord]
             out.flush()
 
         return run_jobs(spec.ref, spec.task_name, [(seed, spec.overrides) for seed in todo], spec.workers,
-                        spec.wall_limit_s, keep, progress)
+                        spec.wall_limit_s, keep, progress, spec.signals)
 
 
 def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers: int, wall_limit_s: float = 600.0,
-             on_record=None, progress: bool = False) -> list[TrialRecord]:
+             on_record=None, progress: bool = False, signals: bool = False) -> list[TrialRecord]:
     """Run trials (seed, condition overrides) on `workers` processes, one fresh process
-    per trial; `on_record(record)` sees each record as soon as it is finished."""
+    per trial; `on_record(record)` sees each record as soon as it is finished.
+    `signals`: records keep the trials' recorded signals."""
     ctx = _context()
     todo = deque(jobs)
     running: dict = {}  # parent end of pipe -> (process, seed, start time)
@@ -140,7 +142,8 @@ def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers
             while todo and len(running) < workers:
                 seed, overrides = todo.popleft()
                 parent_end, child_end = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_trial_process, args=(child_end, ref, seed, overrides), daemon=True)
+                proc = ctx.Process(target=_trial_process, args=(child_end, ref, seed, overrides, signals),
+                                   daemon=True)
                 proc.start()
                 child_end.close()  # so the parent sees EOF if the child dies
                 running[parent_end] = (proc, seed, time.monotonic())

@@ -21,10 +21,16 @@ class TrialRecord:
     wall_time_s: float = 0.0
     error: str | None = None         # what went wrong, for status "error"
     detail: str | None = None        # which behaviour failed or was running, and why
+    # Sampled series, name -> {"t": [s], "v": [values]}; only when asked (--signals).
+    signals: dict[str, dict] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["metrics"] = {k: _json_number(v) for k, v in self.metrics.items()}
+        if self.signals is None:
+            del d["signals"]
+        else:
+            d["signals"] = {k: {"t": s["t"], "v": [_json_value(v) for v in s["v"]]} for k, s in self.signals.items()}
         return d
 
     def to_json(self) -> str:
@@ -33,6 +39,10 @@ class TrialRecord:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "TrialRecord":
         return cls(**{k: d[k] for k in cls.__dataclass_fields__ if k in d})
+
+
+def _json_value(v):
+    return [_json_number(x) for x in v] if isinstance(v, list) else _json_number(v)
 
 
 def _json_number(v):

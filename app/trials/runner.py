@@ -16,7 +16,7 @@ import py_trees
 from py_trees.common import Status
 
 from app.sim.health import PhysicsError, check_health
-from app.sim.scene import SceneConfig, build_scene
+from app.scene import SceneConfig, build_scene
 from app.sim.video import VideoRecorder
 from app.sim.world import World, WorldConfig
 from app.task_api.conditions import resolve
@@ -30,11 +30,13 @@ HEALTH_CHECK_PERIOD_S = 0.1
 
 def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool = False,
               debug_dir: str | None = None, video: str | None = None,
-              scene_patch: Callable[[SceneConfig], SceneConfig] | None = None) -> TrialRecord:
-    """`scene_patch` rewrites the task's scene config (benchmarks compare engine settings with it)."""
+              scene_patch: Callable[[SceneConfig], SceneConfig] | None = None,
+              signals: bool = False) -> TrialRecord:
+    """`signals`: keep the series the task recorded (`ctx.record`) in the record.
+    `scene_patch` rewrites the task's scene config (benchmarks compare engine settings with it)."""
     wall_start = time.perf_counter()
     record = TrialRecord(task=ref.name or str(ref.file), seed=seed, status="error", success=False)
-    world = recorder = None
+    world = recorder = ctx = None
     try:
         task_class = ref.load()
         record.task = task_class.name
@@ -68,6 +70,8 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
     finally:
         if recorder is not None:
             recorder.close()
+        if signals and ctx is not None:
+            record.signals = ctx.recorder.to_dict()
         if world is not None:
             record.sim_time_s = world.sim_time
             world.close()

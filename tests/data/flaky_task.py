@@ -5,6 +5,7 @@ import py_trees
 import pybullet as p
 from py_trees.common import Status
 
+from app.sim.props import Sphere
 from app.task_api import Task, Verdict
 
 
@@ -20,8 +21,8 @@ class Misbehave(py_trees.behaviour.Behaviour):
         if seed == 2:
             os._exit(7)  # the worker process dies without reporting
         if seed == 3:
-            ball = self.ctx.scene.dynamic_bodies[0]
-            p.resetBaseVelocity(ball, [1e4, 0, 0], physicsClientId=self.ctx.world.cid)
+            ball = self.ctx.scene.props["ball"]
+            p.resetBaseVelocity(ball.body, [1e4, 0, 0], physicsClientId=self.ctx.world.cid)
             return Status.RUNNING
         return Status.SUCCESS
 
@@ -32,10 +33,7 @@ class Flaky(Task):
     time_limit_s = 2.0
 
     def setup(self, ctx):
-        cid = ctx.world.cid
-        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=0.02, physicsClientId=cid)
-        ball = p.createMultiBody(0.05, shape, -1, [0.45, 0, 0.9], physicsClientId=cid)
-        ctx.scene.dynamic_bodies.append(ball)
+        ctx.scene.add_prop("ball", Sphere(0.02, mass_kg=0.05), (0.45, 0, 0.9))
 
     def build_tree(self, ctx):
         return Misbehave(ctx)

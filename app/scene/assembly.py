@@ -1,4 +1,5 @@
-"""The dual-arm table scene, assembled from a config dataclass.
+"""The dual-arm table scene, assembled from a config dataclass: the layer above the
+physics ground (app/sim), the arms (app/arm) and the grippers (app/gripper).
 
 World frame: x points from the robot towards the table, z up, origin on the floor
 under the torso. Two arms stand upright on the torso's shoulders at y = +/-0.25 m,
@@ -22,6 +23,7 @@ from app.gripper.layer_pinch import LayerPinch, PinchRule
 from app.gripper.params import GripperParams
 from app.gripper.urdf import arm_with_gripper_urdf
 from app.sim.camera import CameraConfig, RGBDCamera
+from app.sim.props import Prop, PropSpec
 from app.sim.towel import Towel, TowelConfig
 from app.sim.towel_rest import RestRule, TowelRest
 from app.sim.world import World
@@ -87,10 +89,33 @@ class Scene:
     towel: Towel | None = None
     towel_grasp: LayerPinch | None = None  # the towel pinch, part of the simulated physics
     towel_rest: TowelRest | None = None
-    dynamic_bodies: list[int] = field(default_factory=list)    # free props, watched for explosions
-    prop_names: dict[int, str] = field(default_factory=dict)   # body -> name used by planning (may_touch)
-    # Small free bodies the planner ignores, as it does the towel (a cup's liquid), still watched.
-    loose_bodies: list[int] = field(default_factory=list)
+    props: dict[str, Prop] = field(default_factory=dict)   # by name: planned, watched for explosions
+
+    def add_prop(self, name: str, spec: PropSpec, pose: Pose | tuple, planned: bool = True) -> Prop:
+        """Build a prop from its spec with its frame at `pose` (a Pose or a position)
+        and register it: the planner avoids it from the next motion on (or ignores it
+        with `planned=False`, as it does the towel: small loose bits), motions name it
+        in `may_touch`, and the health check watches it. Use `on_table` for a pose
+        standing on the table."""
+        self._check_name(name)
+        pose = pose if isinstance(pose, Pose) else Pose(tuple(pose))
+        return self.adopt_prop(name, spec.build(self.world.cid, pose), spec, planned)
+
+    def adopt_prop(self, name: str, body: int, spec: PropSpec | None = None, planned: bool = True) -> Prop:
+        """Register a body built some other way (raw PyBullet) as a named prop. The
+        planner copies its base link's shapes (boxes, spheres, cylinders, capsules, meshes)."""
+        self._check_name(name)
+        prop = Prop(name, body, spec, self.world.cid, planned)
+        self.props[name] = prop
+        return prop
+
+    def _check_name(self, name: str) -> None:
+        if name in self.props or name in ("floor", "table", "torso"):
+            raise ValueError(f"a prop called '{name}' is already in the scene")
+
+    def on_table(self, spec: PropSpec, x: float, y: float, yaw_deg: float = 0.0) -> Pose:
+        """The pose that stands `spec` upright on the table top at (x, y), turned by `yaw_deg`."""
+        return Pose((x, y, self.table_top_z + spec.rest_height_m), rpy_to_quat(0.0, 0.0, np.radians(yaw_deg)))
 
     def watch(self) -> None:
         """Someone is watching (GUI, video): draw the visual-only parts from now on."""
