@@ -33,6 +33,8 @@ def main(argv: list[str]) -> int:
             return _bench(argv[1:])
         if argv[:1] == ["experiment"]:
             return _experiment(argv[1:])
+        if argv[:1] == ["new-task"]:
+            return _new_task(argv[1:])
         return _tasks(argv)
     except (UsageError, TaskLoadError, ConditionError, BatchSetupError) as e:
         print(f"run.py: error: {e}", file=sys.stderr)
@@ -44,7 +46,8 @@ def main(argv: list[str]) -> int:
 
 def _task_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="run.py", description="BHG-6 dual-arm simulator. Sub-commands: 'run.py bench "
-                "{sim,gripper,planning,trial}', 'run.py experiment NAME'. Without --trials, runs one trial of TASK.")
+                "{sim,gripper,planning,trial}', 'run.py experiment NAME', 'run.py new-task NAME' (a task file to start "
+                "from). Without --trials, runs one trial of TASK.")
     p.add_argument("task", nargs="?", help="built-in task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the built-in tasks")
     p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")
@@ -60,6 +63,8 @@ def _task_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive_int, help="batch worker processes (default: CPU count)")
     p.add_argument("--out", metavar="DIR", help="batch output folder (default: results/TASK-TIMESTAMP)")
     p.add_argument("--resume", action="store_true", help="continue the batch in --out, skipping done seeds")
+    p.add_argument("--signals", action="store_true",
+                   help="keep the signals the task records (ctx.record) in each trial record")
     p.add_argument("--wall-limit", type=_positive_float, default=600.0, metavar="S",
                    help="kill a batch trial after S wall-clock seconds (default 600)")
     return p
@@ -94,7 +99,8 @@ def _tasks(argv: list[str]) -> int:
             if not args.video.lower().endswith(".mp4"):
                 raise UsageError("--video: the file name must end in .mp4")
             _writable_folder(str(Path(args.video).resolve().parent), "--video")
-        record = run_trial(ref, args.seed, overrides, gui=args.gui, debug_dir=args.debug_dir, video=args.video)
+        record = run_trial(ref, args.seed, overrides, gui=args.gui, debug_dir=args.debug_dir, video=args.video,
+                           signals=args.signals)
         print(record.to_json() if args.json else _trial_text(record))
         return 0 if record.success else 1
     if args.gui or args.debug_dir or args.video:
@@ -104,7 +110,7 @@ def _tasks(argv: list[str]) -> int:
     out = Path(args.out) if args.out else Path("results") / f"{task_class.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     spec = BatchSpec(ref, task_class.name, list(range(args.seed, args.seed + args.trials)), out, overrides,
                      workers=args.workers or os.cpu_count() or 1, resume=args.resume,
-                     wall_limit_s=args.wall_limit)
+                     wall_limit_s=args.wall_limit, signals=args.signals)
     summary = run_batch(spec, progress=not args.json)
     print(json.dumps(summary, indent=2) if args.json else _summary_text(summary, out))
     return 0
@@ -128,6 +134,8 @@ def _trial_text(r) -> str:
         lines.append(f"  detail: {r.detail}")
     if r.error:
         lines.append(f"  error: {r.error}")
+    if r.signals:
+        lines.append("  signals: " + ", ".join(f"{k} ({len(v['t'])} samples)" for k, v in r.signals.items()))
     lines.append(f"  sim time {r.sim_time_s:.2f} s, wall time {r.wall_time_s:.2f} s")
     return "\n".join(lines)
 
@@ -225,6 +233,29 @@ def _experiment(argv: list[str]) -> int:
     print(json.dumps(result, indent=2) if args.json else module.report(result))
     if args.plot:
         module.plot(result, args.plot)
+    return 0
+
+
+def _new_task(argv: list[str]) -> int:
+    from app.task_api.template import NAME_PATTERN, write_template
+
+    p = _Parser(prog="run.py new-task", description="Write a commented task file that runs as is (it picks a box).")
+    p.add_argument("name", help="the task's name: lower-case letters, digits and underscores")
+    p.add_argument("--out", metavar="FILE.py", help="where to write it (default: NAME.py here)")
+    args = p.parse_args(argv)
+    if not NAME_PATTERN.match(args.name):
+        raise UsageError(f"task name {args.name!r}: use lower-case letters, digits and underscores, "
+                         f"starting with a letter")
+    if args.name in builtin_tasks():
+        raise UsageError(f"'{args.name}' is a built-in task: choose another name")
+    path = Path(args.out or f"{args.name}.py")
+    if path.suffix != ".py":
+        raise UsageError("--out: the file name must end in .py")
+    if path.exists():
+        raise UsageError(f"{path} already exists: choose another name or --out")
+    _writable_folder(str(path.resolve().parent), "--out")
+    write_template(args.name, path)
+    print(f"wrote {path}: run it with  python run.py --task-file {path} --seed 1")
     return 0
 
 

@@ -72,16 +72,37 @@ def test_bench_sim_prints_its_numbers():
     assert report["bare_step_us"] > 0 and report["app_step_us"] > report["bare_step_us"] * 0.5
 
 
-def test_readme_example_task_runs_and_succeeds(tmp_path):
+@pytest.mark.parametrize("name, args", [("hover", ("--seed", "3", "--set", "height_m=0.3")),
+                                         ("lift_can", ("--seed", "1", "--signals"))])
+def test_readme_example_task_runs_and_succeeds(tmp_path, name, args):
     readme = (ROOT / "README.md").read_text()
-    block = re.search(r"<!-- example-task: hover.py -->\n```python\n(.*?)```", readme, re.S)
-    assert block, "the README's worked example is missing"
-    task_file = tmp_path / "hover.py"
+    block = re.search(rf"<!-- example-task: {name}.py -->\n```python\n(.*?)```", readme, re.S)
+    assert block, f"the README's example {name}.py is missing"
+    task_file = tmp_path / f"{name}.py"
     task_file.write_text(block.group(1))
-    result = run_cli("--task-file", str(task_file), "--seed", "3", "--set", "height_m=0.3", "--json")
+    result = run_cli("--task-file", str(task_file), *args, "--json")
     assert result.returncode == 0, result.stderr + result.stdout
     record = json.loads(result.stdout)
-    assert record["task"] == "hover" and record["success"] is True
+    assert record["task"] == name and record["success"] is True
+    assert ("signals" in record) == ("--signals" in args)
+
+
+def test_new_task_writes_a_template_that_runs_and_succeeds(tmp_path):
+    path = tmp_path / "lift_box.py"
+    result = run_cli("new-task", "lift_box", "--out", str(path))
+    assert result.returncode == 0 and path.exists(), result.stderr
+    again = run_cli("new-task", "lift_box", "--out", str(path))
+    assert again.returncode == 2 and "already exists" in again.stderr and again.stderr.count("\n") == 1
+    result = run_cli("--task-file", str(path), "--seed", "1", "--json")
+    assert result.returncode == 0, result.stderr + result.stdout
+    record = json.loads(result.stdout)
+    assert record["task"] == "lift_box" and record["success"] is True and record["metrics"]["held"] is True
+
+
+@pytest.mark.parametrize("name", ["Bad-Name", "pour", "1st"])
+def test_new_task_refuses_bad_or_taken_names(tmp_path, name):
+    result = run_cli("new-task", name, "--out", str(tmp_path / "x.py"))
+    assert result.returncode == 2 and result.stderr.startswith("run.py: error:") and not (tmp_path / "x.py").exists()
 
 
 def test_bench_planning_reports_every_family_and_dense_validity():

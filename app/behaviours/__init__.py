@@ -3,6 +3,8 @@ from app.behaviours.arm_motion import (ArmMotion, FollowTrajectory, MoveArmToJoi
                                        MoveLinear)
 from app.behaviours.gripper_commands import CloseGripper, OpenGripper, RampAbAd, SetGripperMode
 from app.behaviours.perception import DetectTowel, WaitSim
+from app.behaviours.pick_place import RIGID_GRASP, PickObject, PlaceObject
 
 __all__ = ["ArmMotion", "CloseGripper", "DetectTowel", "FollowTrajectory", "MoveArmToJoints", "MoveArmToPose", "MoveBothArms",
-           "MoveBothLinear", "MoveLinear", "OpenGripper", "RampAbAd", "SetGripperMode", "WaitSim"]
+           "MoveBothLinear", "MoveLinear", "OpenGripper", "PickObject", "PlaceObject", "RIGID_GRASP", "RampAbAd", "SetGripperMode",
+           "WaitSim"]

@@ -18,7 +18,7 @@ import tasks as builtin_package
 from app.task_api.conditions import ConditionError
 from app.task_api.task import Task, missing_parts
 
-RESERVED_NAMES = {"bench", "experiment"}  # CLI sub-commands
+RESERVED_NAMES = {"bench", "experiment", "new-task"}  # CLI sub-commands
 
 
 class TaskLoadError(Exception):
