@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from app.task_api.conditions import ConditionError, parse_overrides
-from app.trials.batch import BatchSetupError, BatchSpec, run_batch
+from app.trials.batch import BACKENDS, BatchSetupError, BatchSpec, run_batch
 from app.trials.registry import TaskLoadError, TaskRef, builtin_tasks
 from app.trials.runner import run_trial
 
@@ -60,7 +60,12 @@ def _task_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug-dir", metavar="DIR", help="write perception debug images of a single trial into DIR")
     p.add_argument("--video", metavar="FILE.mp4", help="record a single trial from a camera beside the table")
     p.add_argument("--trials", type=_positive_int, help="run a batch of N trials (seeds S..S+N-1)")
-    p.add_argument("--workers", type=_positive_int, help="batch worker processes (default: CPU count)")
+    p.add_argument("--workers", type=_positive_int,
+                   help="concurrent batch trials (default: the CPU count, or the Ray cluster's CPUs)")
+    p.add_argument("--backend", choices=BACKENDS, default="local",
+                   help="where batch trials run: local processes (default) or a Ray cluster")
+    p.add_argument("--address", metavar="HOST:PORT",
+                   help="--backend ray: the cluster's head (default: RAY_ADDRESS, else a local Ray instance)")
     p.add_argument("--out", metavar="DIR", help="batch output folder (default: results/TASK-TIMESTAMP)")
     p.add_argument("--resume", action="store_true", help="continue the batch in --out, skipping done seeds")
     p.add_argument("--signals", action="store_true",
@@ -84,9 +89,11 @@ def _tasks(argv: list[str]) -> int:
         return 0
     overrides = parse_overrides(task_class.conditions, args.assignments)
     if args.trials is None:
-        for flag in ("workers", "out"):
+        for flag in ("workers", "out", "address"):
             if getattr(args, flag) is not None:
                 raise UsageError(f"--{flag} needs --trials")
+        if args.backend != "local":
+            raise UsageError("--backend needs --trials")
         if args.resume:
             raise UsageError("--resume needs --trials")
         if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
@@ -108,9 +115,11 @@ def _tasks(argv: list[str]) -> int:
     if args.resume and not args.out:
         raise UsageError("--resume needs --out DIR (the batch to continue)")
     out = Path(args.out) if args.out else Path("results") / f"{task_class.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    if args.address and args.backend != "ray":
+        raise UsageError("--address is for --backend ray")
     spec = BatchSpec(ref, task_class.name, list(range(args.seed, args.seed + args.trials)), out, overrides,
-                     workers=args.workers or os.cpu_count() or 1, resume=args.resume,
-                     wall_limit_s=args.wall_limit, signals=args.signals)
+                     workers=args.workers, resume=args.resume, wall_limit_s=args.wall_limit,
+                     signals=args.signals, backend=args.backend, address=args.address)
     summary = run_batch(spec, progress=not args.json)
     print(json.dumps(summary, indent=2) if args.json else _summary_text(summary, out))
     return 0
@@ -151,11 +160,12 @@ def _summary_text(s: dict, out: Path) -> str:
 
 def _bench(argv: list[str]) -> int:
     p = _Parser(prog="run.py bench", description="Benchmarks that print numbers.")
-    p.add_argument("what", choices=["sim", "gripper", "planning", "trial"],
+    p.add_argument("what", choices=["sim", "gripper", "planning", "trial", "batch"],
                    help="sim: control loop vs bare physics; gripper: pneumatics + torque law per step; "
                         "planning: OMPL planners on seeded dual-arm queries; trial: one trial's wall time "
-                        "split into physics, robot models, planning, perception and the rest")
-    p.add_argument("task", nargs="?", help="trial: the built-in task to run")
+                        "split into physics, robot models, planning, perception and the rest; batch: trials "
+                        "per minute and overhead per trial of each trial-pool backend")
+    p.add_argument("task", nargs="?", help="trial: the built-in task to run; batch: the task (default reach)")
     p.add_argument("--json", action="store_true")
     p.add_argument("--repeats", type=_positive_int, default=3, help="measurement rounds (median reported)")
     p.add_argument("--scene", choices=["arms", "full", "both", "towel"], default="both",
@@ -171,8 +181,11 @@ def _bench(argv: list[str]) -> int:
     p.add_argument("--variants", default="rest,awake",
                    help="trial: comma-separated, run in turn on the same seed: rest (default scene), "
                         "awake (the towel never sleeps)")
+    p.add_argument("--backend", choices=["local", "ray", "both"], default="both", help="batch: which backends")
+    p.add_argument("--trials", type=_positive_int, default=8, help="batch: trials per backend")
+    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="batch: concurrent trials")
     args = p.parse_args(argv)
-    if args.task is not None and args.what != "trial":
+    if args.task is not None and args.what not in ("trial", "batch"):
         raise UsageError(f"bench {args.what} takes no task name")
     if args.what == "planning":
         from app.bench.planning_bench import format_report, run_planning_bench
@@ -196,6 +209,16 @@ def _bench(argv: list[str]) -> int:
         if unknown or not variants:
             raise UsageError(f"--variants: unknown {', '.join(unknown) or '(none)'} (available: {', '.join(VARIANTS)})")
         result = run_trial_bench(ref, args.seed, overrides, tuple(variants))
+    elif args.what == "batch":
+        from app.bench.batch_bench import format_report, run_batch_bench
+        task = args.task or "reach"
+        if task not in builtin_tasks():
+            raise UsageError(f"bench batch: unknown task '{task}' (see run.py --list)")
+        backends = ("local", "ray") if args.backend == "both" else (args.backend,)
+        try:
+            result = run_batch_bench(task, args.trials, backends, args.workers)
+        except BatchSetupError as e:
+            raise UsageError(str(e)) from None
     elif args.what == "gripper":
         from app.bench.gripper_bench import format_report, run_gripper_bench
         result = run_gripper_bench(repeats=args.repeats)

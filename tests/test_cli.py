@@ -47,6 +47,9 @@ def test_batch_prints_a_summary_and_writes_records(tmp_path):
     (["--task-file", str(DATA / "incomplete_task.py")], r"is missing: judge"),
     (["reach", "--trials", "1", "--out", "/proc/no/such"], r"cannot write to --out"),
     (["reach", "--workers", "2"], r"--workers needs --trials"),
+    (["reach", "--backend", "ray"], r"--backend needs --trials"),
+    (["reach", "--trials", "2", "--address", "h:1"], r"--address is for --backend ray"),
+    (["reach", "--trials", "2", "--backend", "slurm"], r"--backend: invalid choice: 'slurm'"),
     (["reach", "--gui"], r"--gui needs a display"),
     ([], r"give a task name or --task-file"),
 ])

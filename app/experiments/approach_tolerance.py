@@ -1,7 +1,7 @@
 """approach_tolerance (paper §IV-C-c, Fig. 13): how much vertical error the towel pick
 tolerates at each approach angle, with the lateral compliance and without it.
 
-Each cell is a `pick_towel` trial (a fresh process on the local pool) with
+Each cell is a `pick_towel` trial (a fresh process on the trial pool: local, or Ray with `--backend ray`) with
 `approach_angle_deg`, `vertical_error_mm` and `lateral_compliance` set, over a few
 seeds (towel pose and camera noise vary with the seed). A trial that jams (gripper-
 table force above the task's 40 N limit, palm on the table) or drops the towel
@@ -11,11 +11,10 @@ from 0 to e was picked up in at least half of the seeds (None if 0 mm already fa
 from __future__ import annotations
 
 import argparse
-import os
 
 import numpy as np
 
-from app.experiments.common import new_figure
+from app.experiments.common import add_pool_arguments, count, new_figure, pool_options
 from app.trials.batch import run_jobs
 from app.trials.registry import TaskRef
 
@@ -36,17 +35,12 @@ def _numbers(text: str) -> tuple[float, ...]:
     return values
 
 
-def _count(text: str) -> int:
-    if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
-    return int(text)
-
 
 def add_arguments(parser) -> None:
     parser.add_argument("--angles", type=_numbers, default=ANGLES, help="approach angles, deg (0-60)")
     parser.add_argument("--errors", type=_numbers, default=ERRORS, help="vertical errors, mm (-60 to 15)")
-    parser.add_argument("--seeds", type=_count, default=2, help="seeds per cell")
-    parser.add_argument("--workers", type=_count, default=os.cpu_count() or 1, help="worker processes")
+    parser.add_argument("--seeds", type=count, default=2, help="seeds per cell")
+    add_pool_arguments(parser)
     parser.add_argument("--compliance", choices=("both", "on", "off"), default="both",
                         help="run with lateral compliance on, off, or both (default)")
     parser.add_argument("--friction-swap", choices=("on", "off"), default="on",
@@ -65,8 +59,7 @@ def run(args=None) -> dict:
     jobs = [(seed, {"approach_angle_deg": a, "vertical_error_mm": e, "lateral_compliance": on,
                     "pad_friction_swap": swap})
             for on in modes for a in angles for e in errors for seed in seeds]
-    records = run_jobs(TaskRef("pick_towel"), "pick_towel", jobs, getattr(args, "workers", os.cpu_count() or 1),
-                       progress=True)
+    records = run_jobs(TaskRef("pick_towel"), "pick_towel", jobs, progress=True, **pool_options(args))
     result = {"paper": PAPER, "seeds": len(seeds), "errors_mm": list(errors), "pad_friction_swap": swap}
     for on in modes:
         mine = [r for r in records if r.conditions.get("lateral_compliance") == on]

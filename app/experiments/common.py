@@ -1,5 +1,7 @@
-"""Shared pieces of the gripper experiments: the test stand, settling, fits."""
+"""Shared pieces of the experiments: the test stand, settling, fits, trial-pool options."""
 from __future__ import annotations
+
+import argparse
 
 import numpy as np
 
@@ -24,3 +26,26 @@ def new_figure(rows: int = 1, cols: int = 1, size=(6.4, 4.0)):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False)
     return fig, axes
+
+
+def count(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
+    return int(text)
+
+
+def add_pool_arguments(parser) -> None:
+    """--workers, --backend, --address for experiments that run trial pools (app/trials/batch.py)."""
+    from app.trials.batch import BACKENDS
+    parser.add_argument("--workers", type=count, default=None,
+                        help="concurrent trials (default: the CPU count, or the Ray cluster's CPUs)")
+    parser.add_argument("--backend", choices=BACKENDS, default="local", help="local processes (default) or Ray")
+    parser.add_argument("--address", metavar="HOST:PORT",
+                        help="--backend ray: the cluster's head (default: RAY_ADDRESS, else a local Ray instance)")
+
+
+def pool_options(args) -> dict:
+    """run_jobs keywords from the parsed pool arguments (defaults when run without them)."""
+    return {"workers": getattr(args, "workers", None), "backend": getattr(args, "backend", "local"),
+            "address": getattr(args, "address", None)}

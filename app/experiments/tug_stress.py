@@ -1,15 +1,12 @@
 """tug_stress (paper §IV-C-b, Fig. 12): the rod's axial force as the left arm pulls 1 cm,
-for the four lateral-compliance settings, from `tug_of_war` trials on the local pool.
+for the four lateral-compliance settings, from `tug_of_war` trials on the trial pool (local or Ray).
 Ratios as the paper gives them: the peak force with both ends compliant over the
 one-sided peak (the mean of puller-only and receiver-only), and over no compliance."""
 from __future__ import annotations
 
-import argparse
-import os
-
 import numpy as np
 
-from app.experiments.common import new_figure
+from app.experiments.common import add_pool_arguments, count, new_figure, pool_options
 from app.trials.batch import run_jobs
 from app.trials.registry import TaskRef
 
@@ -18,22 +15,15 @@ PAPER = {"both_vs_one_sided": 0.472, "both_vs_none": 0.106}
 SETTINGS = ("both", "puller_only", "receiver_only", "none")
 
 
-def _count(text: str) -> int:
-    if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
-    return int(text)
-
-
 def add_arguments(parser) -> None:
-    parser.add_argument("--seeds", type=_count, default=1, help="trials per setting (rod placement varies)")
-    parser.add_argument("--workers", type=_count, default=os.cpu_count() or 1, help="worker processes")
+    parser.add_argument("--seeds", type=count, default=1, help="trials per setting (rod placement varies)")
+    add_pool_arguments(parser)
 
 
 def run(args=None) -> dict:
     seeds = range(getattr(args, "seeds", 1))
     jobs = [(seed, {"lateral_compliance": setting}) for setting in SETTINGS for seed in seeds]
-    records = run_jobs(TaskRef("tug_of_war"), "tug_of_war", jobs, getattr(args, "workers", os.cpu_count() or 1),
-                       progress=True)
+    records = run_jobs(TaskRef("tug_of_war"), "tug_of_war", jobs, progress=True, **pool_options(args))
     peaks, curves, held = {}, {}, {}
     for setting in SETTINGS:
         mine = [r for r in records if r.conditions.get("lateral_compliance") == setting]

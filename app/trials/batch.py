@@ -1,17 +1,17 @@
-"""Headless batches: many seeds of one task on a local pool of worker processes.
+"""Headless batches: many seeds of one task on a pool of trial workers.
 
-Every trial runs in a fresh process forked from a server that has the app already
-imported, so a trial starts in ~10 ms, sees no state left by an earlier trial, and
-can crash (segfault, os._exit, runaway memory) without taking the batch down: the
-parent records it as an `error` and goes on. Each finished record is appended to
-`trials.jsonl` and flushed at once, so stopping the batch loses only the trials in
-flight; `resume` skips the seeds already recorded.
+`run_jobs` drives a pool backend: `local` (app/trials/local_pool.py, one fresh
+process per trial on this machine) or `ray` (app/trials/ray_pool.py, one fresh Ray
+worker process per trial on a cluster). Either way a trial that crashes its worker
+is recorded as an `error` and the batch goes on, and one still running after the
+wall-time limit is cancelled and recorded as an error. Each finished record is
+appended to `trials.jsonl` and flushed at once, so stopping the batch loses only
+the trials in flight; `resume` skips the seeds already recorded.
 """
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
-import multiprocessing.connection
+import os
 import sys
 import time
 from collections import deque
@@ -20,10 +20,12 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from app.trials.local_pool import LocalPool
 from app.trials.records import TrialRecord
 from app.trials.registry import TaskRef
-from app.trials.runner import run_trial
 from app.trials.stats import summarise
+
+BACKENDS = ("local", "ray")
 
 TRIALS_FILE = "trials.jsonl"
 SUMMARY_FILE = "summary.json"
@@ -40,27 +42,12 @@ class BatchSpec:
     seeds: list[int]
     out_dir: Path
     overrides: dict = field(default_factory=dict)
-    workers: int = 1
+    workers: int | None = 1      # concurrent trials (None: every CPU of the machine or cluster)
     resume: bool = False
     wall_limit_s: float = 600.0  # per trial; a hung trial is killed and recorded as an error
     signals: bool = False        # keep each trial's recorded signals in its record
-
-
-def _trial_process(conn, ref: TaskRef, seed: int, overrides: dict, signals: bool) -> None:  # runs in the worker
-    record = run_trial(ref, seed, overrides, signals=signals).to_dict()
-    try:
-        conn.send(record)
-        conn.close()
-    except (BrokenPipeError, OSError):
-        pass  # the batch was stopped: nobody is left to report to
-
-
-def _context():
-    if sys.platform.startswith("linux"):
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["app.trials.runner"])
-        return ctx
-    return mp.get_context("spawn")
+    backend: str = "local"       # one of BACKENDS
+    address: str | None = None   # ray: the cluster (default RAY_ADDRESS, else a local Ray instance)
 
 
 def read_records(path: Path) -> tuple[list[TrialRecord], bool]:
@@ -116,17 +103,34 @@ def _run_pool(spec: BatchSpec, todo: deque, progress: bool) -> list[TrialRecord]
             out.flush()
 
         return run_jobs(spec.ref, spec.task_name, [(seed, spec.overrides) for seed in todo], spec.workers,
-                        spec.wall_limit_s, keep, progress, spec.signals)
+                        spec.wall_limit_s, keep, progress, spec.signals, spec.backend, spec.address)
 
 
-def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers: int, wall_limit_s: float = 600.0,
-             on_record=None, progress: bool = False, signals: bool = False) -> list[TrialRecord]:
-    """Run trials (seed, condition overrides) on `workers` processes, one fresh process
-    per trial; `on_record(record)` sees each record as soon as it is finished.
-    `signals`: records keep the trials' recorded signals."""
-    ctx = _context()
+def make_pool(backend: str, workers: int | None, address: str | None = None):
+    """The pool behind `run_jobs`. `workers`: concurrent trials (default: this
+    machine's CPUs locally, the cluster's CPUs on Ray)."""
+    if backend == "ray":
+        from app.trials.ray_pool import RayPool, RaySetupError
+        try:
+            return RayPool(workers, address)
+        except RaySetupError as e:
+            raise BatchSetupError(str(e)) from None
+    if backend != "local":
+        raise BatchSetupError(f"unknown backend '{backend}' (available: {', '.join(BACKENDS)})")
+    if address is not None:
+        raise BatchSetupError("--address is for --backend ray")
+    return LocalPool(workers or os.cpu_count() or 1)
+
+
+def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers: int | None = None,
+             wall_limit_s: float = 600.0, on_record=None, progress: bool = False, signals: bool = False,
+             backend: str = "local", address: str | None = None) -> list[TrialRecord]:
+    """Run trials (seed, condition overrides) on a pool, one fresh worker process per
+    trial; `on_record(record)` sees each record as soon as it is finished (records
+    come back in that order). `signals`: records keep the trials' recorded signals."""
+    pool = make_pool(backend, workers, address)
     todo = deque(jobs)
-    running: dict = {}  # parent end of pipe -> (process, seed, start time)
+    running: dict = {}  # pool handle -> (seed, start time)
     finished: list[TrialRecord] = []
     bar = tqdm(total=len(todo), desc=task_name, unit="trial", disable=True if not progress else None,
                file=sys.stderr)
@@ -139,38 +143,22 @@ def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers
 
     try:
         while todo or running:
-            while todo and len(running) < workers:
+            while todo and len(running) < pool.capacity:
                 seed, overrides = todo.popleft()
-                parent_end, child_end = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_trial_process, args=(child_end, ref, seed, overrides, signals),
-                                   daemon=True)
-                proc.start()
-                child_end.close()  # so the parent sees EOF if the child dies
-                running[parent_end] = (proc, seed, time.monotonic())
-            for conn in mp.connection.wait(list(running), timeout=1.0):
-                proc, seed, _ = running.pop(conn)
-                keep(_collect(conn, proc, task_name, seed))
+                running[pool.submit(ref, seed, overrides, signals)] = (seed, time.monotonic())
+            for handle in pool.ready(list(running), 1.0):
+                seed, _ = running.pop(handle)
+                keep(pool.result(handle, task_name, seed))
             now = time.monotonic()
-            for conn, (proc, seed, start) in list(running.items()):
+            for handle, (seed, start) in list(running.items()):
                 if now - start > wall_limit_s:
-                    proc.kill()
-                    proc.join()
-                    del running[conn]
+                    pool.cancel(handle)
+                    del running[handle]
                     keep(TrialRecord(task_name, seed, "error", False, wall_time_s=now - start,
                                      error=f"trial exceeded the wall-time limit of {wall_limit_s:g} s and was killed"))
     finally:
-        for proc, _, _ in running.values():
-            proc.kill()
+        for handle in running:
+            pool.cancel(handle)
+        pool.close()
         bar.close()
     return finished
-
-
-def _collect(conn, proc, task_name: str, seed: int) -> TrialRecord:
-    try:
-        record = TrialRecord.from_dict(conn.recv())
-    except (EOFError, OSError):
-        proc.join()
-        return TrialRecord(task_name, seed, "error", False,
-                           error=f"worker process died (exit code {proc.exitcode}) before reporting")
-    proc.join()
-    return record

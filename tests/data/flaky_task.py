@@ -1,5 +1,7 @@
-"""A task that goes wrong on purpose, by seed: 1 raises, 2 kills its process, 3 explodes."""
+"""A task that goes wrong on purpose, by seed: 1 raises, 2 kills its process, 3 explodes,
+9 hangs (wall-clock time passes, simulated time does not)."""
 import os
+import time
 
 import py_trees
 import pybullet as p
@@ -24,6 +26,8 @@ class Misbehave(py_trees.behaviour.Behaviour):
             ball = self.ctx.scene.props["ball"]
             p.resetBaseVelocity(ball.body, [1e4, 0, 0], physicsClientId=self.ctx.world.cid)
             return Status.RUNNING
+        if seed == 9:
+            time.sleep(3600)
         return Status.SUCCESS
 
 

@@ -1,0 +1,130 @@
+"""The Ray backend of the trial pool: each trial a Ray task in a fresh worker process.
+
+Same interface as `app.trials.local_pool.LocalPool`, so batches, experiments,
+`--resume`, the progress bar and the summary work unchanged. A trial is a task with
+`num_cpus=1` (one trial per core) and `max_calls=1` (its worker process exits
+afterwards: no state carries over, as locally); it runs `run_trial` with the same
+seed, so it gives the same record as the local pool up to wall time. A worker
+killed mid-trial (its node lost, os._exit, a segfault) is retried once by Ray, then
+recorded as an `error`; a trial past the wall-time limit is cancelled (its worker
+process killed). A task file given with `--task-file` travels with each trial as
+text, so the cluster's nodes need not have it.
+
+Connecting: `address` (default: `RAY_ADDRESS`) joins a running cluster, shipping
+this project's code to it as the job's `working_dir` (every node still needs the
+dependencies installed: `pip install -e '.[cluster]'`); without one, a local Ray
+instance is started for the batch and shut down after it, which ends every worker
+it started. Ray's token authentication stays on: a cluster refuses a driver without
+its token (`~/.ray/auth_token`, or the file `RAY_AUTH_TOKEN_PATH` names).
+"""
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from app.trials.records import TrialRecord
+from app.trials.registry import TaskRef
+
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+# Not shipped to a cluster: results, caches the nodes rebuild, the virtual environment.
+UPLOAD_EXCLUDES = [".git", ".venv", "results", "assets/generated", "__pycache__", "*.mp4", "*.png"]
+
+
+class RaySetupError(Exception):
+    """Ray is missing or the cluster cannot be joined; one line for the user."""
+
+
+def _ray():
+    try:
+        import ray
+    except ImportError:
+        raise RaySetupError("--backend ray needs Ray: pip install -e '.[cluster]'") from None
+    return ray
+
+
+def _ray_trial(name: str | None, file_name: str | None, source: str | None, seed: int, overrides: dict,
+               signals: bool) -> dict:
+    """Runs in the Ray worker: one trial, its record as a dict."""
+    from app.trials.runner import run_trial
+    if source is None:
+        return run_trial(TaskRef(name=name), seed, overrides, signals=signals).to_dict()
+    with tempfile.TemporaryDirectory(prefix="bhg6-task-") as folder:
+        path = Path(folder) / file_name
+        path.write_text(source)
+        return run_trial(TaskRef(file=str(path)), seed, overrides, signals=signals).to_dict()
+
+
+@contextlib.contextmanager
+def _native_stderr_silenced():
+    """Ray's C++ core logs connection warnings straight to file descriptor 2 while it
+    connects (before any log setting applies); our own one-line error says what failed."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with open(os.devnull, "w") as devnull:
+        os.dup2(devnull.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+
+
+class RayPool:
+    """Handles are Ray object references."""
+
+    def __init__(self, workers: int | None, address: str | None = None):
+        ray = self.ray = _ray()
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage reports over the network
+        os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")  # the C++ core's warnings stay off the terminal
+        address = address or os.environ.get("RAY_ADDRESS") or None
+        quiet = dict(log_to_driver=False, logging_level=logging.ERROR, configure_logging=True)
+        try:
+            with _native_stderr_silenced():
+                if address:
+                    ray.init(address=address, runtime_env={"working_dir": str(PROJECT_ROOT),
+                                                           "excludes": UPLOAD_EXCLUDES}, **quiet)
+                else:
+                    ray.init(num_cpus=workers or os.cpu_count() or 1, _node_ip_address="127.0.0.1",
+                             include_dashboard=False, **quiet)
+        except ray.exceptions.AuthenticationError:
+            raise RaySetupError(f"the Ray cluster at {address} refused this driver's token: copy the head node's "
+                                f"`ray get-auth-token` into ~/.ray/auth_token (or RAY_AUTH_TOKEN_PATH)") from None
+        except (OSError, RuntimeError, ValueError) as e:
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise RaySetupError(f"cannot start or join Ray at {address or 'a local instance'}: {first}") from None
+        self.capacity = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self._remote = ray.remote(num_cpus=1, max_calls=1, max_retries=1, retry_exceptions=False)(_ray_trial)
+        self._sources: dict[str, str] = {}
+
+    def submit(self, ref: TaskRef, seed: int, overrides: dict, signals: bool):
+        source = None
+        if ref.file:
+            source = self._sources.setdefault(ref.file, Path(ref.file).read_text())
+        file_name = Path(ref.file).name if ref.file else None
+        return self._remote.remote(ref.name, file_name, source, seed, overrides, signals)
+
+    def ready(self, handles: list, timeout_s: float) -> list:
+        if not handles:
+            return []
+        done, rest = self.ray.wait(handles, num_returns=1, timeout=timeout_s)
+        if done and rest:
+            done += self.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
+        return done
+
+    def result(self, handle, task_name: str, seed: int) -> TrialRecord:
+        try:
+            return TrialRecord.from_dict(self.ray.get(handle))
+        except self.ray.exceptions.RayError as e:  # the worker died twice, its node was lost, ...
+            first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+            return TrialRecord(task_name, seed, "error", False,
+                               error=f"Ray worker died before reporting (retried once): {type(e).__name__}: {first}")
+
+    def cancel(self, handle) -> None:
+        self.ray.cancel(handle, force=True)  # kills the worker process running it
+
+    def close(self) -> None:
+        self.ray.shutdown()
