@@ -1,7 +1,9 @@
 """`python run.py ...`: list tasks, run one trial or a batch, run benchmarks.
 
-Exit codes: 0 the trial succeeded (or the batch / benchmark ran), 1 a single trial
-did not succeed, 2 bad input (always one line on stderr, never a traceback).
+Exit codes: 0 the trial succeeded, or the batch ran and no trial ended in `error`
+(failures are results), or the benchmark / experiment ran; 1 a single trial did not
+succeed, or a batch trial ended in `error`; 2 bad input (always one line on stderr,
+never a traceback); 130 interrupted (Ctrl-C).
 """
 from __future__ import annotations
 
@@ -12,25 +14,19 @@ import sys
 import time
 from pathlib import Path
 
+from app.bench.command import bench_main
+from app.cli_args import MAX_SEED, Parser, UsageError, positive_float, positive_int, seed, writable_folder
 from app.task_api.conditions import ConditionError, parse_overrides
+from app.sim.video import VIEWS
 from app.trials.batch import BACKENDS, BatchSetupError, BatchSpec, run_batch
 from app.trials.registry import TaskLoadError, TaskRef, builtin_tasks
 from app.trials.runner import run_trial
 
 
-class UsageError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse would print usage and exit; we want one line
-        raise UsageError(message)
-
-
 def main(argv: list[str]) -> int:
     try:
         if argv[:1] == ["bench"]:
-            return _bench(argv[1:])
+            return bench_main(argv[1:])
         if argv[:1] == ["experiment"]:
             return _experiment(argv[1:])
         if argv[:1] == ["new-task"]:
@@ -45,22 +41,25 @@ def main(argv: list[str]) -> int:
 
 
 def _task_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="run.py", description="BHG-6 dual-arm simulator. Sub-commands: 'run.py bench "
-                "{sim,gripper,planning,trial}', 'run.py experiment NAME', 'run.py new-task NAME' (a task file to start "
-                "from). Without --trials, runs one trial of TASK.")
+    p = Parser(prog="run.py", description="BHG-6 dual-arm simulator. Without --trials, runs one trial of TASK. "
+                "Other commands (each has --help): 'run.py bench {sim,gripper,planning,trial,batch}', "
+                "'run.py experiment NAME', 'run.py new-task NAME' (a task file to start from).")
     p.add_argument("task", nargs="?", help="built-in task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the built-in tasks")
     p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")
-    p.add_argument("--conditions", action="store_true", help="show the task's conditions and exit")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="trial seed (first seed of a batch)")
+    p.add_argument("--conditions", action="store_true", help="show the task's conditions and exit (--json: a list)")
+    p.add_argument("--seed", type=seed, default=0, help=f"trial seed, 0 to {MAX_SEED} (first seed of a batch)")
     p.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE",
                    help="fix a task condition (repeatable)")
     p.add_argument("--gui", action="store_true", help="watch the trial in the PyBullet window")
+    p.add_argument("--verbose", action="store_true", help="let PyBullet's own start-up output through (--gui)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--debug-dir", metavar="DIR", help="write perception debug images of a single trial into DIR")
-    p.add_argument("--video", metavar="FILE.mp4", help="record a single trial from a camera beside the table")
-    p.add_argument("--trials", type=_positive_int, help="run a batch of N trials (seeds S..S+N-1)")
-    p.add_argument("--workers", type=_positive_int,
+    p.add_argument("--video", metavar="FILE.mp4", help="record a single trial as an H.264 MP4")
+    p.add_argument("--video-view", choices=VIEWS, default="both",
+                   help="overview (table and arms), grippers (each gripper close up) or both (default)")
+    p.add_argument("--trials", type=positive_int, help="run a batch of N trials (seeds S..S+N-1)")
+    p.add_argument("--workers", type=positive_int,
                    help="concurrent batch trials (default: the CPU count, or the Ray cluster's CPUs)")
     p.add_argument("--backend", choices=BACKENDS, default="local",
                    help="where batch trials run: local processes (default) or a Ray cluster")
@@ -70,8 +69,9 @@ def _task_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue the batch in --out, skipping done seeds")
     p.add_argument("--signals", action="store_true",
                    help="keep the signals the task records (ctx.record) in each trial record")
-    p.add_argument("--wall-limit", type=_positive_float, default=600.0, metavar="S",
-                   help="kill a batch trial after S wall-clock seconds (default 600)")
+    p.add_argument("--wall-limit", type=positive_float, default=None, metavar="S",
+                   help="kill a batch trial after S wall-clock seconds (default 600; a single trial ends at its "
+                        "simulated time limit)")
     return p
 
 
@@ -79,19 +79,26 @@ def _tasks(argv: list[str]) -> int:
     args = _task_parser().parse_args(argv)
     if args.list:
         return _list(args.json)
-    if bool(args.task) == bool(args.task_file):
+    if args.task and args.task_file:
+        raise UsageError(f"give a task name or --task-file FILE, not both ('{args.task}' and {args.task_file})")
+    if not args.task and not args.task_file:
         raise UsageError("give a task name or --task-file FILE (see --list)")
     ref = TaskRef(file=args.task_file) if args.task_file else TaskRef(name=args.task)
     task_class = ref.load()
     if args.conditions:
-        for c in task_class.conditions:
-            print(c.describe())
+        if args.json:
+            print(json.dumps([c.as_dict() for c in task_class.conditions]))
+        else:
+            for c in task_class.conditions:
+                print(c.describe())
         return 0
+    if args.trials is not None and args.seed + args.trials - 1 > MAX_SEED:
+        raise UsageError(f"--seed {args.seed} with --trials {args.trials} runs past the largest seed {MAX_SEED}")
     overrides = parse_overrides(task_class.conditions, args.assignments)
     if args.trials is None:
-        for flag in ("workers", "out", "address"):
+        for flag in ("workers", "out", "address", "wall_limit"):
             if getattr(args, flag) is not None:
-                raise UsageError(f"--{flag} needs --trials")
+                raise UsageError(f"--{flag.replace('_', '-')} needs --trials")
         if args.backend != "local":
             raise UsageError("--backend needs --trials")
         if args.resume:
@@ -101,14 +108,17 @@ def _tasks(argv: list[str]) -> int:
             # PyBullet's GUI would print a page of start-up output and exit the process.
             raise UsageError("--gui needs a display (DISPLAY is not set): run headless, or under xvfb-run")
         if args.debug_dir:
-            _writable_folder(args.debug_dir, "--debug-dir")
+            writable_folder(args.debug_dir, "--debug-dir")
         if args.video:
             if not args.video.lower().endswith(".mp4"):
                 raise UsageError("--video: the file name must end in .mp4")
-            _writable_folder(str(Path(args.video).resolve().parent), "--video")
+            writable_folder(str(Path(args.video).resolve().parent), "--video")
         record = run_trial(ref, args.seed, overrides, gui=args.gui, debug_dir=args.debug_dir, video=args.video,
-                           signals=args.signals)
+                           signals=args.signals, verbose=args.verbose, progress=True, video_view=args.video_view)
         print(record.to_json() if args.json else _trial_text(record))
+        if args.debug_dir and not any(Path(args.debug_dir).iterdir()):
+            print(f"run.py: note: {task_class.name} wrote no debug images into {args.debug_dir} (only tasks "
+                  f"that use the camera's towel detection do)", file=sys.stderr)
         return 0 if record.success else 1
     if args.gui or args.debug_dir or args.video:
         raise UsageError("--gui, --debug-dir and --video are for one trial; not with --trials")
@@ -118,11 +128,11 @@ def _tasks(argv: list[str]) -> int:
     if args.address and args.backend != "ray":
         raise UsageError("--address is for --backend ray")
     spec = BatchSpec(ref, task_class.name, list(range(args.seed, args.seed + args.trials)), out, overrides,
-                     workers=args.workers, resume=args.resume, wall_limit_s=args.wall_limit,
+                     workers=args.workers, resume=args.resume, wall_limit_s=args.wall_limit or 600.0,
                      signals=args.signals, backend=args.backend, address=args.address)
     summary = run_batch(spec, progress=not args.json)
     print(json.dumps(summary, indent=2) if args.json else _summary_text(summary, out))
-    return 0
+    return 1 if summary["statuses"].get("error", 0) else 0
 
 
 def _list(as_json: bool) -> int:
@@ -155,99 +165,34 @@ def _summary_text(s: dict, out: Path) -> str:
             f"{100 * s['success_rate']:.1f}% (95% CI {100 * s['ci95_low']:.1f}-{100 * s['ci95_high']:.1f}%)\n"
             f"statuses: {statuses}\n"
             f"median wall time per trial: {s['median_wall_time_s']:.2f} s\n"
-            f"records: {out / 'trials.jsonl'}, summary: {out / 'summary.json'}")
-
-
-def _bench(argv: list[str]) -> int:
-    p = _Parser(prog="run.py bench", description="Benchmarks that print numbers.")
-    p.add_argument("what", choices=["sim", "gripper", "planning", "trial", "batch"],
-                   help="sim: control loop vs bare physics; gripper: pneumatics + torque law per step; "
-                        "planning: OMPL planners on seeded dual-arm queries; trial: one trial's wall time "
-                        "split into physics, robot models, planning, perception and the rest; batch: trials "
-                        "per minute and overhead per trial of each trial-pool backend")
-    p.add_argument("task", nargs="?", help="trial: the built-in task to run; batch: the task (default reach)")
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--repeats", type=_positive_int, default=3, help="measurement rounds (median reported)")
-    p.add_argument("--scene", choices=["arms", "full", "both", "towel"], default="both",
-                   help="sim: arms (no grippers), full (both BHG-6), both (default), or towel (physics "
-                        "step by what the towel does: absent, on the table awake / asleep, in the air)")
-    p.add_argument("--queries", type=_positive_int, default=54, help="planning: number of queries (>= 3)")
-    p.add_argument("--planners", default="RRTConnect,PRMstar,RRTstar,BITstar", help="planning: comma-separated")
-    p.add_argument("--checker", choices=["exact", "fast", "both"], default="both",
-                   help="planning: the search's collision checker (the final re-check is always exact)")
-    p.add_argument("--seed", type=_non_negative_int, default=1, help="trial: the seed (default 1)")
-    p.add_argument("--set", dest="assignments", action="append", default=[], metavar="NAME=VALUE",
-                   help="trial: fix a task condition (repeatable)")
-    p.add_argument("--variants", default="rest,awake",
-                   help="trial: comma-separated, run in turn on the same seed: rest (default scene), "
-                        "awake (the towel never sleeps)")
-    p.add_argument("--backend", choices=["local", "ray", "both"], default="both", help="batch: which backends")
-    p.add_argument("--trials", type=_positive_int, default=8, help="batch: trials per backend")
-    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="batch: concurrent trials")
-    args = p.parse_args(argv)
-    if args.task is not None and args.what not in ("trial", "batch"):
-        raise UsageError(f"bench {args.what} takes no task name")
-    if args.what == "planning":
-        from app.bench.planning_bench import format_report, run_planning_bench
-        from planners.ompl_planner import PLANNERS
-        chosen = [n.strip() for n in args.planners.split(",") if n.strip()]
-        unknown = [n for n in chosen if n not in PLANNERS]
-        if unknown or not chosen:
-            raise UsageError(f"--planners: unknown {', '.join(unknown) or '(none)'} (available: {', '.join(PLANNERS)})")
-        if args.queries < 3:
-            raise UsageError("--queries must be at least 3 (one per query family)")
-        checkers = ("exact", "fast") if args.checker == "both" else (args.checker,)
-        result = run_planning_bench(args.queries, tuple(chosen), checkers=checkers)
-    elif args.what == "trial":
-        from app.bench.trial_bench import VARIANTS, format_report, run_trial_bench
-        if not args.task:
-            raise UsageError("bench trial needs a task name (see run.py --list)")
-        ref = TaskRef(name=args.task)
-        overrides = parse_overrides(ref.load().conditions, args.assignments)
-        variants = [v.strip() for v in args.variants.split(",") if v.strip()]
-        unknown = [v for v in variants if v not in VARIANTS]
-        if unknown or not variants:
-            raise UsageError(f"--variants: unknown {', '.join(unknown) or '(none)'} (available: {', '.join(VARIANTS)})")
-        result = run_trial_bench(ref, args.seed, overrides, tuple(variants))
-    elif args.what == "batch":
-        from app.bench.batch_bench import format_report, run_batch_bench
-        task = args.task or "reach"
-        if task not in builtin_tasks():
-            raise UsageError(f"bench batch: unknown task '{task}' (see run.py --list)")
-        backends = ("local", "ray") if args.backend == "both" else (args.backend,)
-        try:
-            result = run_batch_bench(task, args.trials, backends, args.workers)
-        except BatchSetupError as e:
-            raise UsageError(str(e)) from None
-    elif args.what == "gripper":
-        from app.bench.gripper_bench import format_report, run_gripper_bench
-        result = run_gripper_bench(repeats=args.repeats)
-    else:
-        if args.scene == "towel":
-            from app.bench.sim_bench import format_towel_report as format_report, run_towel_bench
-            result = run_towel_bench(repeats=args.repeats)
-        else:
-            from app.bench.sim_bench import format_report, run_sim_bench
-            scenes = ("arms", "full") if args.scene == "both" else (args.scene,)
-            result = run_sim_bench(repeats=args.repeats, scenes=scenes)
-    print(json.dumps(result, indent=2) if args.json else format_report(result))
-    return 0
+            f"records: {out / 'trials.jsonl'}, summary: {out / 'summary.json'}"
+            + (f"\n{s['statuses']['error']} trial(s) ended in error (see their 'error' in the records): exit code 1"
+               if s["statuses"].get("error") else ""))
 
 
 def _experiment(argv: list[str]) -> int:
     from app import experiments
 
-    p = _Parser(prog="run.py experiment", description="The paper's experiments; ours beside the paper's numbers.")
-    p.add_argument("name", help=f"one of: {', '.join(experiments.NAMES)}")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--plot", metavar="FILE.png", help="draw the result into a PNG file")
-    known, _ = p.parse_known_args(argv)
+    def parser(add_help: bool, module=None) -> argparse.ArgumentParser:
+        description = module.DESCRIPTION if module is not None else "The paper's experiments; ours beside the paper's."
+        p = Parser(prog="run.py experiment", description=description, add_help=add_help)
+        p.add_argument("name", help=f"one of: {', '.join(experiments.NAMES)}")
+        p.add_argument("--json", action="store_true", help="print the result as JSON")
+        p.add_argument("--plot", metavar="FILE.png", help="draw the result into a PNG file")
+        if module is not None and hasattr(module, "add_arguments"):
+            module.add_arguments(p)
+        return p
+
+    # The name first (without --help, which would answer before the experiment's own options exist).
+    try:
+        known, _ = parser(add_help=False).parse_known_args(argv)
+    except UsageError:
+        parser(add_help=True).parse_args(argv)   # prints the general help (-h), or says what is missing
+        raise
     if known.name not in experiments.NAMES:
         raise UsageError(f"unknown experiment '{known.name}' (available: {', '.join(experiments.NAMES)})")
     module = experiments.load(known.name)
-    if hasattr(module, "add_arguments"):
-        module.add_arguments(p)
-    args = p.parse_args(argv)
+    args = parser(add_help=True, module=module).parse_args(argv)
     if args.plot:
         folder = Path(args.plot).resolve().parent
         if not folder.is_dir() or not os.access(folder, os.W_OK):
@@ -262,7 +207,7 @@ def _experiment(argv: list[str]) -> int:
 def _new_task(argv: list[str]) -> int:
     from app.task_api.template import NAME_PATTERN, write_template
 
-    p = _Parser(prog="run.py new-task", description="Write a commented task file that runs as is (it picks a box).")
+    p = Parser(prog="run.py new-task", description="Write a commented task file that runs as is (it picks a box).")
     p.add_argument("name", help="the task's name: lower-case letters, digits and underscores")
     p.add_argument("--out", metavar="FILE.py", help="where to write it (default: NAME.py here)")
     args = p.parse_args(argv)
@@ -276,34 +221,7 @@ def _new_task(argv: list[str]) -> int:
         raise UsageError("--out: the file name must end in .py")
     if path.exists():
         raise UsageError(f"{path} already exists: choose another name or --out")
-    _writable_folder(str(path.resolve().parent), "--out")
+    writable_folder(str(path.resolve().parent), "--out")
     write_template(args.name, path)
     print(f"wrote {path}: run it with  python run.py --task-file {path} --seed 1")
     return 0
-
-
-def _writable_folder(path: str, flag: str) -> None:
-    folder = Path(path)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UsageError(f"{flag}: cannot create {path}: {e.strerror}") from None
-    if not os.access(folder, os.W_OK):
-        raise UsageError(f"{flag}: cannot write into {path}")
-
-
-def _typed(kind, test, wanted):
-    def convert(text):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not {wanted}") from None
-        if not test(value):
-            raise argparse.ArgumentTypeError(f"{text!r} is not {wanted}")
-        return value
-    return convert
-
-
-_non_negative_int = _typed(int, lambda v: v >= 0, "a whole number >= 0")
-_positive_int = _typed(int, lambda v: v >= 1, "a whole number >= 1")
-_positive_float = _typed(float, lambda v: v > 0 and v == v, "a number > 0")

@@ -150,7 +150,7 @@ class FoldTowel(Task):
             height = towel.lowest_node_height(scene.table_top_z)
             holders = [side for side in SIDES if scene.towel_grasp.holding(side)]
             metrics["lowest_node_height_m"] = height
-            metrics["holders"] = float(len(holders))
+            metrics["holders"] = len(holders)
             checks.append(height >= MIN_CARRY_HEIGHT_M and len(holders) == 1)
         return Verdict(all(checks), metrics)
 

@@ -143,11 +143,11 @@ class PassTowel(Task):
         height = scene.towel.lowest_node_height(scene.table_top_z)
         receiver_holds, giver_holds = grasp.holding(RECEIVER), grasp.holding(GIVER)
         motion = max(w.max_motion_deg for w in self.watches.values())
-        metrics = {"lowest_node_height_m": height, "receiver_holds": float(receiver_holds),
-                   "giver_holds": float(giver_holds), "transferred_nodes": float(len(grasp.held_nodes[RECEIVER])),
+        metrics = {"lowest_node_height_m": height, "receiver_holds": bool(receiver_holds),
+                   "giver_holds": bool(giver_holds), "transferred_nodes": len(grasp.held_nodes[RECEIVER]),
                    "receiver_friction_limit_n": grasp.friction_limit_n(RECEIVER),
                    # the receiver's own pick pinch was let go before the pass: count from its start
-                   "receiver_releases": float(sum(1 for t, name, what, _ in grasp.events
+                   "receiver_releases": int(sum(1 for t, name, what, _ in grasp.events
                                                   if name == RECEIVER and what == "released"
                                                   and self.pass_started_s is not None and t >= self.pass_started_s))}
         if c["in_hand"]:

@@ -92,21 +92,21 @@ class PickTowel(Task):
         scene = ctx.scene
         nodes = scene.towel.node_positions()
         lift = float(nodes[:, 2].min() - scene.table_top_z)
-        metrics = {"lift_height_m": lift}
+        metrics = {"lowest_node_height_m": lift}
         held = {}
         grasp = scene.towel_grasp
         for side in SIDES:
             near = np.linalg.norm(nodes - pinch_point(scene.grippers[side]), axis=1) < HELD_RADIUS_M
             held[side] = bool(near.any()) and grasp.holding(side)
             pinch = grasp.pinches[side]
-            metrics[f"attached_nodes_{side}"] = float(len(grasp.held_nodes[side]))
+            metrics[f"attached_nodes_{side}"] = len(grasp.held_nodes[side])
             metrics[f"friction_limit_{side}_n"] = grasp.friction_limit_n(side)
             metrics[f"layer_{side}_mm"] = 1000 * pinch.thickness_m if pinch else 0.0
             metrics[f"slipped_{side}_mm"] = 1000 * pinch.slipped_m if pinch else 0.0
             metrics[f"peak_table_force_{side}_n"] = max(ctx.signals[f"table_force_{side}_n"].max(), 0.0)
         metrics["peak_table_force_n"] = max(metrics[f"peak_table_force_{side}_n"] for side in SIDES)
         palm_on_table = ctx.signals["palm_on_table"].max() > 0
-        metrics["palm_touched_table"] = float(palm_on_table)
+        metrics["palm_touched_table"] = bool(palm_on_table)
         board = py_trees.blackboard.Client(name="pick_towel judge")
         board.register_key("towel_detection", access=py_trees.common.Access.READ)
         if board.exists("towel_detection"):

@@ -156,7 +156,7 @@ class Pour(Task):
         motion = self.watch.max_motion_deg
         tilt = ctx.signals.get("cup_tilt_deg")
         metrics = {"fraction_poured": fraction, "max_arm_joint_motion_deg": motion,
-                   "tilt_reached_deg": max(tilt.max(), 0.0) if tilt is not None else 0.0, "cup_held": float(held),
+                   "tilt_reached_deg": max(tilt.max(), 0.0) if tilt is not None else 0.0, "cup_held": bool(held),
                    "spilled_fraction": float(np.mean(~inside & (positions[:, 2] < ctx.scene.table_top_z + 0.02)))}
         success = fraction >= MIN_FRACTION and held and motion < MAX_ARM_MOTION_DEG
         return Verdict(success, metrics)

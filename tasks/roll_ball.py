@@ -79,7 +79,7 @@ class RollBall(Task):
     def judge(self, ctx):
         gripper = ctx.scene.grippers[SIDE]
         held = gripper.holds(self.prop.prop)
-        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
+        metrics = {"held": bool(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "rotation_deg": float("nan"), "rotation_about_approach_deg": float("nan"),
                    "translation_mm": float("nan")}
         motion = self.prop.motion_since_start()

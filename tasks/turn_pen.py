@@ -66,7 +66,7 @@ class TurnPen(Task):
         cid = ctx.world.cid
         gripper = ctx.scene.grippers[SIDE]
         held = gripper.holds(self.prop.prop)
-        metrics = {"held": float(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
+        metrics = {"held": bool(held), "max_arm_joint_motion_deg": self.prop.watch.max_motion_deg,
                    "roll_deg": float("nan"), "tilt_deg": float("nan"), "drop_mm": float("nan")}
         motion = self.prop.motion_since_start()
         if motion is not None:

@@ -1,5 +1,8 @@
 import json
 import re
+import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -37,9 +40,14 @@ def test_batch_prints_a_summary_and_writes_records(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["nosuch"], r"unknown task 'nosuch' \(available: .*reach"),
+    (["reach", "--task-file", "x.py"], r"not both"),
+    (["reach", "--seed", str(2**63)], r"--seed: '9223372036854775808' is not a whole number from 0 to"),
+    (["reach", "--seed", str(2**63 - 1), "--trials", "2"], r"runs past the largest seed"),
+    (["reach", "--wall-limit", "5"], r"--wall-limit needs --trials"),
+    (["pour", "--set", "lateral_compliance=maybe"], r"is not on or off \(accepted: on, off"),
     (["reach", "--trials", "0"], r"--trials: '0' is not a whole number >= 1"),
     (["reach", "--trials", "2", "--workers", "0"], r"--workers: '0' is not a whole number >= 1"),
-    (["reach", "--seed", "1.5"], r"--seed: '1.5' is not a whole number >= 0"),
+    (["reach", "--seed", "1.5"], r"--seed: '1.5' is not a whole number from 0 to"),
     (["reach", "--set", "elbow=3"], r"unknown condition 'elbow'"),
     (["reach", "--set", "left_z=3"], r"left_z=3.0 is outside its range"),
     (["--task-file", "missing.py"], r"task file not found: missing.py"),
@@ -60,6 +68,51 @@ def test_bad_input_gives_one_line_and_exit_code_2(args, message):
     assert len(lines) == 1 and lines[0].startswith("run.py: error:"), result.stderr
     assert re.search(message, lines[0])
     assert "Traceback" not in result.stderr
+
+
+def test_batch_exit_code_is_1_when_a_trial_errors_and_0_when_none_does(tmp_path):
+    flaky = str(DATA / "flaky_task.py")
+    errored = run_cli("--task-file", flaky, "--trials", "2", "--seed", "0", "--out", str(tmp_path / "a"))
+    assert errored.returncode == 1 and "ended in error" in errored.stdout     # seed 1 raises
+    clean = run_cli("--task-file", flaky, "--trials", "1", "--seed", "4", "--out", str(tmp_path / "b"))
+    assert clean.returncode == 0, clean.stderr
+
+
+def test_resume_with_another_spec_is_refused_in_one_line(tmp_path):
+    out = str(tmp_path / "reach")
+    assert run_cli("reach", "--trials", "1", "--out", out).returncode == 0
+    refused = run_cli("reach", "--trials", "2", "--out", out, "--resume", "--set", "left_z=1.1")
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1 and "different batch" in refused.stderr
+    summary = json.loads((tmp_path / "reach" / "summary.json").read_text())
+    assert summary["trials"] == 1   # nothing of the other batch mixed in
+
+
+def test_conditions_say_on_off_and_come_as_json():
+    text = run_cli("pour", "--conditions")
+    assert text.returncode == 0 and "lateral_compliance on/off (default on)" in text.stdout
+    listed = json.loads(run_cli("pour", "--conditions", "--json").stdout)
+    assert {"name": "lateral_compliance", "type": "bool", "default": True}.items() <= listed[0].items()
+
+
+def test_each_experiment_and_bench_has_its_own_help():
+    tolerance = run_cli("experiment", "approach_tolerance", "--help")
+    assert tolerance.returncode == 0
+    for option in ("--angles", "--errors", "--seeds", "--workers", "--compliance", "--backend"):
+        assert option in tolerance.stdout
+    planning = run_cli("bench", "planning", "--help")
+    assert planning.returncode == 0 and "--checker" in planning.stdout and "--scene" not in planning.stdout
+    top = run_cli("--help").stdout
+    assert all(word in top for word in ("bench", "planning", "batch", "experiment", "new-task"))
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run (Debian package xvfb)")
+def test_gui_trial_keeps_pybullets_chatter_off_the_terminal():
+    quiet = subprocess.run(["xvfb-run", "-a", sys.executable, "run.py", "reach", "--gui"], cwd=ROOT,
+                           capture_output=True, text=True, timeout=300)
+    assert quiet.returncode == 0 and quiet.stdout.startswith("reach  seed 0: SUCCESS") and not quiet.stderr.strip()
+    chatty = subprocess.run(["xvfb-run", "-a", sys.executable, "run.py", "reach", "--gui", "--verbose"], cwd=ROOT,
+                            capture_output=True, text=True, timeout=300)
+    assert len(chatty.stdout.splitlines()) > len(quiet.stdout.splitlines()) + 20
 
 
 def test_user_task_file_runs_from_the_cli():
@@ -144,13 +197,21 @@ def test_bench_planning_refuses_an_unknown_planner():
     assert result.returncode == 2 and "unknown Dijkstra" in result.stderr
 
 
-def test_video_records_a_trial(tmp_path):
-    video = tmp_path / "reach.mp4"
-    result = run_cli("reach", "--seed", "1", "--video", str(video))
-    assert result.returncode == 0, result.stderr
+@pytest.mark.parametrize("view, size", [("both", (800, 480)), ("grippers", (480, 240))])
+def test_video_records_a_trial_as_h264_with_a_frame_per_15th_of_a_second(tmp_path, view, size):
     import cv2
-    frames = cv2.VideoCapture(str(video)).get(cv2.CAP_PROP_FRAME_COUNT)
-    assert frames >= 15  # 15 fps over more than a second of motion
+    video = tmp_path / "reach.mp4"
+    result = run_cli("reach", "--seed", "1", "--video", str(video), "--video-view", view, "--json")
+    assert result.returncode == 0, result.stderr
+    sim_time = json.loads(result.stdout)["sim_time_s"]
+    capture = cv2.VideoCapture(str(video))
+    fourcc = int(capture.get(cv2.CAP_PROP_FOURCC))
+    assert "".join(chr((fourcc >> 8 * i) & 0xFF) for i in range(4)).lower() in ("h264", "avc1")
+    assert (capture.get(cv2.CAP_PROP_FRAME_WIDTH), capture.get(cv2.CAP_PROP_FRAME_HEIGHT)) == size
+    frames = 0
+    while capture.read()[0]:
+        frames += 1
+    assert abs(frames - sim_time * 15) <= 2   # one frame per 1/15 s of simulated time
 
 
 @pytest.mark.parametrize("args, message", [

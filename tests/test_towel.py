@@ -9,7 +9,8 @@ from app.sim.camera import CameraConfig
 from app.scene import SceneConfig, build_scene
 from app.sim.towel import TowelConfig
 from app.sim.world import World
-from app.trials.batch import BatchSpec, read_records, run_batch
+from app.trials.batch import BatchSpec, run_batch
+from app.trials.batch_folder import read_records
 from app.trials.registry import TaskRef
 from app.trials.runner import run_trial
 
@@ -56,16 +57,19 @@ def test_default_pick_towel_batch_succeeds_at_least_80_percent(tmp_path):
     assert summary["success_rate"] >= 0.8, summary
     for record in read_records(tmp_path / "trials.jsonl")[0]:
         if record.success:
-            assert record.metrics["lift_height_m"] >= 0.05
+            assert record.metrics["lowest_node_height_m"] >= 0.05
             assert record.metrics["attached_nodes_left"] > 0 and record.metrics["attached_nodes_right"] > 0
             assert record.metrics["detection_error_mm"] < 10
+        # counts are ints and flags bools, through the JSON records too
+        assert type(record.metrics["attached_nodes_left"]) is int
+        assert type(record.metrics["palm_touched_table"]) is bool
 
 
 def test_a_gripper_that_stops_above_the_towel_picks_nothing():
     record = run_trial(PICK, seed=0, overrides={"vertical_error_mm": -60.0})
     assert not record.success
     assert record.metrics["attached_nodes_left"] == 0 and record.metrics["attached_nodes_right"] == 0
-    assert record.metrics["lift_height_m"] < 0.01
+    assert record.metrics["lowest_node_height_m"] < 0.01
 
 
 def test_lateral_compliance_keeps_the_table_force_down():
@@ -122,4 +126,4 @@ def test_the_same_close_at_the_towel_edge_lifts_it():
 
 def test_a_towel_too_heavy_for_the_pinch_is_not_lifted():
     record = run_trial(PICK, seed=0, overrides={"towel_mass_kg": 5.0})
-    assert not record.success and record.metrics["lift_height_m"] < 0.01
+    assert not record.success and record.metrics["lowest_node_height_m"] < 0.01

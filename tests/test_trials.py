@@ -2,7 +2,8 @@ import json
 
 import pytest
 
-from app.trials.batch import BatchSetupError, BatchSpec, read_records, run_batch
+from app.trials.batch import BatchSetupError, BatchSpec, run_batch
+from app.trials.batch_folder import read_records
 from app.trials.registry import TaskRef
 from app.trials.runner import run_trial
 from app.trials.stats import wilson_interval
@@ -75,6 +76,28 @@ def test_resume_refuses_a_folder_of_another_task(tmp_path):
     run_batch(BatchSpec(FLAKY, "flaky", [0], tmp_path, workers=1), progress=False)
     with pytest.raises(BatchSetupError, match="holds trials of task flaky"):
         run_batch(BatchSpec(TaskRef("reach"), "reach", [0], tmp_path, resume=True), progress=False)
+
+
+def test_resume_refuses_a_batch_with_other_overrides_or_another_task_file(tmp_path):
+    run_batch(BatchSpec(TaskRef("reach"), "reach", [0], tmp_path, workers=1), progress=False)
+    with pytest.raises(BatchSetupError, match="different batch.*overrides"):
+        run_batch(BatchSpec(TaskRef("reach"), "reach", [0, 1], tmp_path, {"left_z": 1.1}, resume=True),
+                  progress=False)
+    changed = tmp_path / "flaky_copy.py"
+    changed.write_text((DATA / "flaky_task.py").read_text())
+    run_batch(BatchSpec(TaskRef(file=str(changed)), "flaky", [0], tmp_path / "f", workers=1), progress=False)
+    changed.write_text(changed.read_text() + "\n# edited\n")
+    with pytest.raises(BatchSetupError, match="task_file_sha256"):
+        run_batch(BatchSpec(TaskRef(file=str(changed)), "flaky", [0, 4], tmp_path / "f", resume=True),
+                  progress=False)
+    assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 1   # nothing ran, nothing was mixed in
+
+
+def test_a_records_file_with_lines_that_are_not_records_is_refused_untouched(tmp_path):
+    (tmp_path / "trials.jsonl").write_text("garbage\n")
+    with pytest.raises(BatchSetupError, match="line 1 is not a trial record"):
+        run_batch(BatchSpec(TaskRef("reach"), "reach", [0], tmp_path, resume=True), progress=False)
+    assert (tmp_path / "trials.jsonl").read_text() == "garbage\n"
 
 
 def test_wilson_interval_matches_known_values():

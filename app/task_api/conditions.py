@@ -45,13 +45,14 @@ class Condition:
 
     def parse(self, text: str) -> Any:
         """Turn a user's text into a checked value, or raise ConditionError."""
+        if self.kind is bool:
+            lowered = text.strip().lower()
+            if lowered not in ("1", "0", "true", "false", "on", "off", "yes", "no"):
+                raise ConditionError(f"{self.name}={text!r} is not on or off (accepted: on, off, true, false, "
+                                     f"yes, no, 1, 0)")
+            return self.check(lowered in ("1", "true", "on", "yes"))
         try:
-            if self.kind is bool:
-                lowered = text.strip().lower()
-                if lowered not in ("1", "0", "true", "false", "on", "off", "yes", "no"):
-                    raise ValueError
-                value: Any = lowered in ("1", "true", "on", "yes")
-            elif self.kind is int:
+            if self.kind is int:
                 value = int(text)
             elif self.kind is float:
                 value = float(text)
@@ -79,9 +80,18 @@ class Condition:
     def describe(self) -> str:
         rng = f" in [{self.low}, {self.high}]" if self.low is not None else ""
         choice = f" one of {{{', '.join(map(str, self.choices))}}}" if self.choices else ""
-        how = "random per seed" if self.randomise else f"default {self.default}"
+        choice = " on/off" if self.kind is bool else choice
+        default = ("on" if self.default else "off") if self.kind is bool else self.default
+        how = "random per seed" if self.randomise else f"default {default}"
         unit = f" {self.unit}" if self.unit else ""
         return f"{self.name}{rng}{choice}{unit} ({how}){': ' + self.doc if self.doc else ''}"
+
+
+    def as_dict(self) -> dict:
+        """The declaration as JSON-ready data (`--conditions --json`)."""
+        return {"name": self.name, "type": self.kind.__name__, "default": self.default, "low": self.low,
+                "high": self.high, "choices": list(self.choices) if self.choices else None, "unit": self.unit,
+                "randomise": self.randomise, "doc": self.doc}
 
 
 def parse_overrides(conditions: tuple[Condition, ...], assignments: list[str]) -> dict[str, Any]:

@@ -23,7 +23,7 @@ from app.task_api.conditions import Condition
 @dataclass
 class Verdict:
     success: bool
-    metrics: dict[str, float] = field(default_factory=dict)
+    metrics: dict[str, float | int | bool] = field(default_factory=dict)  # counts as ints, flags as bools
 
 
 @dataclass

@@ -20,19 +20,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from app.trials.batch_folder import SUMMARY_FILE, TRIALS_FILE, BatchSetupError, batch_identity, prepare_folder
 from app.trials.local_pool import LocalPool
 from app.trials.records import TrialRecord
 from app.trials.registry import TaskRef
 from app.trials.stats import summarise
 
 BACKENDS = ("local", "ray")
-
-TRIALS_FILE = "trials.jsonl"
-SUMMARY_FILE = "summary.json"
-
-
-class BatchSetupError(Exception):
-    """The batch cannot start (output folder, resume mismatch); one line for the user."""
 
 
 @dataclass
@@ -50,43 +44,9 @@ class BatchSpec:
     address: str | None = None   # ray: the cluster (default RAY_ADDRESS, else a local Ray instance)
 
 
-def read_records(path: Path) -> tuple[list[TrialRecord], bool]:
-    """Records in a trials.jsonl, and whether a torn last line had to be dropped."""
-    records, torn = [], False
-    if not path.exists():
-        return records, torn
-    for line in path.read_text().splitlines():
-        if not line.strip():
-            continue
-        try:
-            records.append(TrialRecord.from_dict(json.loads(line)))
-        except (json.JSONDecodeError, TypeError, KeyError):
-            torn = True  # a batch killed mid-write leaves a partial line
-    return records, torn
-
-
-def _prepare_output(spec: BatchSpec) -> list[TrialRecord]:
-    path = spec.out_dir / TRIALS_FILE
-    try:
-        spec.out_dir.mkdir(parents=True, exist_ok=True)
-        with open(path, "a"):
-            pass
-    except OSError as e:
-        raise BatchSetupError(f"cannot write to --out {spec.out_dir}: {e.strerror}") from None
-    existing, torn = read_records(path)
-    if existing and not spec.resume:
-        raise BatchSetupError(f"{path} already holds {len(existing)} trials: pass --resume to continue "
-                              f"that batch, or choose another --out")
-    other = {r.task for r in existing} - {spec.task_name}
-    if other:
-        raise BatchSetupError(f"{path} holds trials of task {', '.join(sorted(other))}, not {spec.task_name}")
-    if torn:
-        path.write_text("".join(r.to_json() + "\n" for r in existing))
-    return existing
-
-
 def run_batch(spec: BatchSpec, progress: bool = True) -> dict:
-    existing = _prepare_output(spec)
+    identity = batch_identity(spec.task_name, spec.ref.file, spec.overrides, spec.signals)
+    existing = prepare_folder(spec.out_dir, identity, spec.resume)
     done = {r.seed for r in existing}
     todo = deque(s for s in spec.seeds if s not in done)
     new_records = _run_pool(spec, todo, progress)

@@ -19,13 +19,12 @@ its token (`~/.ray/auth_token`, or the file `RAY_AUTH_TOKEN_PATH` names).
 """
 from __future__ import annotations
 
-import contextlib
 import logging
 import os
-import sys
 import tempfile
 from pathlib import Path
 
+from app.native_output import silenced
 from app.trials.records import TrialRecord
 from app.trials.registry import TaskRef
 
@@ -58,21 +57,6 @@ def _ray_trial(name: str | None, file_name: str | None, source: str | None, seed
         return run_trial(TaskRef(file=str(path)), seed, overrides, signals=signals).to_dict()
 
 
-@contextlib.contextmanager
-def _native_stderr_silenced():
-    """Ray's C++ core logs connection warnings straight to file descriptor 2 while it
-    connects (before any log setting applies); our own one-line error says what failed."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    with open(os.devnull, "w") as devnull:
-        os.dup2(devnull.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-
-
 class RayPool:
     """Handles are Ray object references."""
 
@@ -83,7 +67,9 @@ class RayPool:
         address = address or os.environ.get("RAY_ADDRESS") or None
         quiet = dict(log_to_driver=False, logging_level=logging.ERROR, configure_logging=True)
         try:
-            with _native_stderr_silenced():
+            # Ray's C++ core logs connection warnings to fd 2 while it connects (before any log
+            # setting applies); our own one-line error says what failed.
+            with silenced((2,)):
                 if address:
                     ray.init(address=address, runtime_env={"working_dir": str(PROJECT_ROOT),
                                                            "excludes": UPLOAD_EXCLUDES}, **quiet)

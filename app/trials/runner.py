@@ -8,13 +8,17 @@ it never escapes `run_trial`.
 """
 from __future__ import annotations
 
+import contextlib
+import sys
 import time
 import traceback
 from typing import Callable
 
 import py_trees
 from py_trees.common import Status
+from tqdm import tqdm
 
+from app.native_output import silenced
 from app.sim.health import PhysicsError, check_health
 from app.scene import SceneConfig, build_scene
 from app.sim.video import VideoRecorder
@@ -31,9 +35,20 @@ HEALTH_CHECK_PERIOD_S = 0.1
 def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool = False,
               debug_dir: str | None = None, video: str | None = None,
               scene_patch: Callable[[SceneConfig], SceneConfig] | None = None,
-              signals: bool = False) -> TrialRecord:
+              signals: bool = False, verbose: bool = False, progress: bool = False,
+              video_view: str = "both") -> TrialRecord:
     """`signals`: keep the series the task recorded (`ctx.record`) in the record.
-    `scene_patch` rewrites the task's scene config (benchmarks compare engine settings with it)."""
+    `verbose`: let PyBullet's GUI print its chatter (threads, OpenGL versions: ~50 lines)
+    to stdout; otherwise stdout is silenced while the GUI runs. `progress`: a bar of
+    simulated time on stderr (a terminal only). `scene_patch` rewrites the task's scene
+    config (benchmarks compare engine settings with it). `video_view`: see app/sim/video.py."""
+    quiet = silenced((1,)) if gui and not verbose else contextlib.nullcontext()
+    with quiet:
+        return _run_trial(ref, seed, overrides, gui, debug_dir, video, scene_patch, signals, progress, video_view)
+
+
+def _run_trial(ref, seed, overrides, gui, debug_dir, video, scene_patch, signals, progress,
+               video_view) -> TrialRecord:
     wall_start = time.perf_counter()
     record = TrialRecord(task=ref.name or str(ref.file), seed=seed, status="error", success=False)
     world = recorder = ctx = None
@@ -52,11 +67,11 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
         ctx = TaskContext(world, scene, conditions, seed, streams.task, debug_dir)
         task.setup(ctx)
         if video:
-            recorder = VideoRecorder(scene, video)
+            recorder = VideoRecorder(scene, video, view=video_view)
             world.add_period_hook(recorder.sample)
         py_trees.blackboard.Blackboard.clear()  # nothing leaks between trials in one process
         root = task.build_tree(ctx)
-        status = tick_until_done(root, ctx, task.time_limit_s, realtime=gui)
+        status = tick_until_done(root, ctx, task.time_limit_s, realtime=gui, progress=progress)
         verdict = task.judge(ctx)
         record.metrics = dict(verdict.metrics)
         record.success = bool(verdict.success) and status == "success"
@@ -80,13 +95,22 @@ def run_trial(ref: TaskRef, seed: int, overrides: dict | None = None, gui: bool 
 
 
 def tick_until_done(root: py_trees.behaviour.Behaviour, ctx: TaskContext, time_limit_s: float,
-                    realtime: bool = False) -> str:
-    """Tick `root` at the control rate; 'success', 'failure' or 'timeout'."""
-    world = ctx.world
+                    realtime: bool = False, progress: bool = False) -> str:
+    """Tick `root` at the control rate; 'success', 'failure' or 'timeout'.
+    `progress`: a bar of simulated time and the running step on stderr (a terminal only)."""
     tree = py_trees.trees.BehaviourTree(root)
     tree.setup(timeout=15.0)
+    with tqdm(total=time_limit_s, unit="sim s", file=sys.stderr, disable=None if progress else True,
+              bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}]{postfix}", mininterval=0.5,
+              leave=False) as bar:
+        return _tick_loop(root, tree, ctx, time_limit_s, realtime, bar)
+
+
+def _tick_loop(root, tree, ctx, time_limit_s: float, realtime: bool, bar) -> str:
+    world = ctx.world
     next_check = HEALTH_CHECK_PERIOD_S
     wall0 = time.perf_counter()
+    shown = None
     while True:
         # tick_once, not tree.tick(): the tree's visitor pass walks every node each
         # tick, which costs as much as the physics of this scene (run.py bench sim).
@@ -99,6 +123,12 @@ def tick_until_done(root: py_trees.behaviour.Behaviour, ctx: TaskContext, time_l
             tree.interrupt()
             return "timeout"
         world.step_control_period()
+        if not bar.disable:
+            bar.update(world.config.control_dt)
+            tip = root.tip()
+            if tip is not None and tip.name != shown:
+                shown = tip.name
+                bar.set_postfix_str(shown, refresh=False)
         if world.sim_time >= next_check:
             check_health(ctx.scene)
             next_check += HEALTH_CHECK_PERIOD_S
