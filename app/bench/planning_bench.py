@@ -16,9 +16,11 @@ PyBullet `CollisionWorld`, `fast` with its Pinocchio/coal mirror
 """
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
+from tqdm import tqdm
 
 from app.behaviours import MoveArmToJoints
 from app.sim.props import Box
@@ -107,14 +109,16 @@ def run_planning_bench(queries: int = 54, planners=tuple(PLANNERS), budget_s: fl
     for family, n in per_family.items():
         _, scene, ps = scenes["cluttered" if family == "cluttered" else "open"]
         query_sets[family] = make_queries(scene, ps, family, n, seed=len(query_sets))
-    for name in planners:
-        for checker in checkers:
-            label = f"{name}/{checker}"
-            out["planners"][label] = {}
-            for family, qs in query_sets.items():
-                _, scene, ps = scenes["cluttered" if family == "cluttered" else "open"]
-                out["planners"][label][family] = _run_family(scene, ps, qs, PlannerSettings(
-                    planner=name, time_budget_s=budget_s, try_direct=False, checker=checker))
+    total = len(planners) * len(checkers) * sum(len(qs) for qs in query_sets.values())
+    with tqdm(total=total, desc="bench planning", unit="query", file=sys.stderr, disable=None, leave=False) as bar:
+        for name in planners:
+            for checker in checkers:
+                label = f"{name}/{checker}"
+                out["planners"][label] = {}
+                for family, qs in query_sets.items():
+                    _, scene, ps = scenes["cluttered" if family == "cluttered" else "open"]
+                    out["planners"][label][family] = _run_family(scene, ps, qs, PlannerSettings(
+                        planner=name, time_budget_s=budget_s, try_direct=False, checker=checker), bar)
     _, scene, ps = scenes["open"]
     out["checks_per_s"] = {"exact": _check_rate(scene, ps.world), "fast": _check_rate(scene, ps.fast)}
     out["ruckig_us_per_segment"] = _ruckig_rate(scene)
@@ -124,7 +128,7 @@ def run_planning_bench(queries: int = 54, planners=tuple(PLANNERS), budget_s: fl
     return out
 
 
-def _run_family(scene, ps, queries, settings: PlannerSettings) -> dict:
+def _run_family(scene, ps, queries, settings: PlannerSettings, bar) -> dict:
     seed_everything(0)
     results, dense_ok, lengths = [], [], []
     for robots, start, goal in queries:
@@ -137,6 +141,7 @@ def _run_family(scene, ps, queries, settings: PlannerSettings) -> dict:
         if r.ok:
             dense_ok.append(path_valid(ps.world, robots, r.path, step_rad=0.001, margin_m=0.0))
             lengths.append(float(np.sum(np.linalg.norm(np.diff(r.path, axis=0), axis=1))))
+        bar.update(1)
     return _stats(results, dense_ok, lengths)
 
 
@@ -177,7 +182,7 @@ def _tracking_error(scene, queries) -> float:
 
 def format_report(r: dict) -> str:
     lines = [f"{r['queries']} queries, budget {r['budget_s']:g} s per query",
-             "planner/checker    family       success  median ms   p95 ms  path len  dense valid"]
+             "planner/checker    family       success  median ms   p95 ms  path rad  dense valid"]
     for planner, families in r["planners"].items():
         for family, s in families.items():
             fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731

@@ -120,5 +120,14 @@ def plot(result: dict, path: str) -> None:
         ax.set(xticks=range(len(errors)), xticklabels=[f"{e:g}" for e in errors], yticks=range(len(angles)),
                yticklabels=angles, xlabel="vertical error (mm)", ylabel="approach angle (deg)", title=title)
         fig.colorbar(image, ax=ax, label="success rate")
+        # The paper (Fig. 13): at least 1 mm tolerated at every angle, the most at 45 deg.
+        if 1.0 in errors:
+            ax.axvline(errors.index(1.0) + 0.5, color="white", ls="--", lw=1.0)
+            ax.text(errors.index(1.0) + 0.6, len(angles) - 0.6, "paper: >= 1 mm\nat every angle", color="white",
+                    fontsize=7, va="top")
+        if "45" in [f"{float(a):g}" for a in angles]:
+            row = [f"{float(a):g}" for a in angles].index("45")
+            ax.plot([len(errors) - 0.7], [row], marker="<", color="white", ms=7)
+            ax.text(len(errors) - 1.0, row + 0.25, "paper: largest", color="white", fontsize=7, ha="right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

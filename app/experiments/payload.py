@@ -135,9 +135,12 @@ def plot(result: dict, path: str) -> None:
     ax = axes[0, 0]
     for name, curve in result["curves"].items():
         ax.plot(curve["force_n"], curve["displacement_mm"], label=name.replace("_", " "))
-    ax.set(xlabel="pulling force (N)", ylabel="ball displacement (mm)", ylim=(0, GONE_M * 1000),
+    ax.axhline(GONE_M * 1000, color="k", lw=0.8, ls="--")
+    ax.text(0.01, GONE_M * 1000, " pulled out (the run stops here)", va="bottom", fontsize=7,
+            transform=ax.get_yaxis_transform())
+    ax.set(xlabel="pulling force (N)", ylabel="ball displacement (mm)", ylim=(0, GONE_M * 1000 * 1.08),
            title=f"Pull-out at {result['angle_deg']:g} deg (Fig. 7)")
-    ax.legend()
+    ax.legend(loc="center left", fontsize=8)
     ax = axes[0, 1]
     angles = [float(a) for a in result["by_direction_deg"]]
     for key, label in (("with_lateral_n", "lateral free"), ("without_lateral_n", "lateral blocked")):
@@ -145,6 +148,6 @@ def plot(result: dict, path: str) -> None:
     ax.axhline(result["paper"]["with_lateral_n"], color="C0", ls=":", lw=0.8, label="paper, free")
     ax.axhline(result["paper"]["without_lateral_n"], color="C1", ls=":", lw=0.8, label="paper, blocked")
     ax.set(xlabel="pull direction from gripper axis (deg)", ylabel="pull-out force (N)", title="By direction")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -14,7 +14,7 @@ import numpy as np
 from app.experiments.common import STAND_POSE, new_figure
 from app.gripper.modes import Pressures
 from app.gripper.stand import mount_on_stands
-from app.sim.world import World
+from app.sim.world import World, WorldConfig
 from app.spatial import Pose
 
 DESCRIPTION = "Fig. 8: pressure tracking of square waves, intervals 1.3 s down by 0.08 s"
@@ -93,14 +93,32 @@ def report(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _wave_starts(t0: float, dt: float) -> list[float]:
+    """Start time of each wave of the schedule (each half wave is a whole number of steps)."""
+    starts, t = [], t0
+    for interval in intervals():
+        starts.append(t)
+        t += 2 * max(1, round(interval / 2 / dt)) * dt
+    return starts
+
+
 def plot(result: dict, path: str) -> None:
-    fig, axes = new_figure(3, 1, (11, 7))
+    fig, axes = new_figure(3, 1, (11, 7.5))
+    dt = WorldConfig().physics_dt
     for ax, (group, data) in zip(axes[:, 0], result["groups"].items()):
         tr = data["trace"]
+        starts = _wave_starts(tr["t"][0] - dt, dt)
         ax.plot(tr["t"], tr["reference"], "k--", lw=0.8, label="reference")
         ax.plot(tr["t"], tr["measured"], lw=0.8, label="measured")
-        ax.set(ylabel="kPa", title=f"group {group}")
-        ax.legend(fontsize=7, loc="upper right")
-    axes[-1, 0].set_xlabel("time (s)")
+        for k, wave in enumerate(data["waves"]):   # waves not tracked within the tolerance
+            if not wave["reached"]:
+                end = starts[k + 1] if k + 1 < len(starts) else tr["t"][-1]
+                ax.axvspan(starts[k], end, color="C3", alpha=0.15, lw=0)
+        paper_k = next(k for k, i in enumerate(intervals()) if 1.0 / i > result["paper"]["max_tracked_hz"])
+        ax.axvline(starts[paper_k], color="C2", ls=":", lw=1.2, label="paper: tracked up to 5 Hz")
+        ax.set(ylabel="chamber pressure (kPa)", title=f"group {group} (shaded: wave not tracked within "
+                                                       f"{result['tolerance_kpa']:g} kPa)")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    axes[-1, 0].set_xlabel("simulated time (s)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -56,6 +56,11 @@ def plot(result: dict, path: str) -> None:
         ax.plot(curve["displacement_mm"], np.abs(curve["force_n"]), "o-", label=setting.replace("_", " "))
     ax.set(xlabel="pulling displacement (mm)", ylabel="axial force in the rod (N)",
            title="Tug-of-war on a sensor rod (Fig. 12)")
-    ax.legend()
+    r, paper = result["ratios"], result["paper"]
+    text = (f"peak both / one-sided: ours {r['both_vs_one_sided']:.2f}, paper {paper['both_vs_one_sided']:.3f}\n"
+            f"peak both / none: ours {r['both_vs_none']:.2f}, paper {paper['both_vs_none']:.3f}")
+    ax.text(0.30, 0.52, text,
+            transform=ax.transAxes, va="center", fontsize=8, bbox=dict(facecolor="white", alpha=0.8, lw=0))
+    ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

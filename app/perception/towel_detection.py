@@ -106,10 +106,26 @@ def _step_images(bgr, mask, roi, edges, corners, chosen, frame) -> dict[str, np.
     cv2.drawContours(overlay, [np.round(corners).astype(int)], 0, (0, 255, 255), 1)
     for m in chosen:
         cv2.circle(overlay, tuple(int(c) for c in np.round(m)), 3, (0, 0, 255), -1)
-    depth = cv2.normalize(frame.depth_m, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
-    return {"1_capture": bgr, "1_depth": cv2.applyColorMap(depth, cv2.COLORMAP_VIRIDIS), "2_mask": mask,
+    return {"1_capture": bgr, "1_depth": _depth_with_colour_bar(frame.depth_m), "2_mask": mask,
             "3_roi": cv2.rectangle(cv2.cvtColor(roi, cv2.COLOR_GRAY2BGR), (x, y), (x + w, y + h), (0, 0, 255), 1),
             "4_edges": edges, "5_grasp_points": overlay}
+
+
+def _depth_with_colour_bar(depth_m: np.ndarray, bar_px: int = 70) -> np.ndarray:
+    """The depth image in viridis with a colour bar on its right, labelled in metres."""
+    finite = depth_m[np.isfinite(depth_m)]
+    near, far = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    scale = 255.0 / max(far - near, 1e-6)
+    image = cv2.applyColorMap(np.clip((depth_m - near) * scale, 0, 255).astype(np.uint8), cv2.COLORMAP_VIRIDIS)
+    h = image.shape[0]
+    ramp = np.linspace(0, 255, h - 20)[:, None].astype(np.uint8)   # near at the top, as labelled
+    bar = np.full((h, bar_px, 3), 255, np.uint8)
+    bar[10:h - 10, 6:22] = cv2.applyColorMap(np.repeat(ramp, 16, axis=1), cv2.COLORMAP_VIRIDIS)
+    for frac in (0.0, 0.5, 1.0):
+        y = int(10 + frac * (h - 21))
+        cv2.putText(bar, f"{near + frac * (far - near):.2f}", (25, y + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.33, (0, 0, 0), 1)
+    cv2.putText(bar, "depth m", (4, h - 1), cv2.FONT_HERSHEY_SIMPLEX, 0.3, (0, 0, 0), 1)
+    return np.hstack([image, bar])
 
 
 def write_images(detection: TowelDetection, folder: str | Path, prefix: str = "") -> None:
