@@ -106,13 +106,11 @@ def report(result: dict) -> str:
 
 
 def plot(result: dict, path: str) -> None:
-    fig, axes = new_figure(1, 2, (11, 4))
-    for ax, key, title in ((axes[0, 0], "angles", "lateral compliance on"),
-                           (axes[0, 1], "without_compliance", "lateral compliance off")):
-        table = result.get(key)
-        if not table:
-            ax.set_visible(False)
-            continue
+    panels = [(key, title) for key, title in (("angles", "lateral compliance on"),
+                                              ("without_compliance", "lateral compliance off")) if result.get(key)]
+    fig, axes = new_figure(1, len(panels), (5.6 * len(panels), 4))
+    for ax, (key, title) in zip(axes[0], panels):
+        table = result[key]
         angles = sorted(table, key=float)
         errors = result["errors_mm"]
         grid = np.array([[table[a]["success_by_error"][f"{e:g}"] for e in errors] for a in angles])
@@ -121,13 +119,14 @@ def plot(result: dict, path: str) -> None:
                yticklabels=angles, xlabel="vertical error (mm)", ylabel="approach angle (deg)", title=title)
         fig.colorbar(image, ax=ax, label="success rate")
         # The paper (Fig. 13): at least 1 mm tolerated at every angle, the most at 45 deg.
+        label = dict(color="white", fontsize=7, bbox=dict(facecolor="black", alpha=0.35, lw=0, pad=1.5))
         if 1.0 in errors:
-            ax.axvline(errors.index(1.0) + 0.5, color="white", ls="--", lw=1.0)
-            ax.text(errors.index(1.0) + 0.6, len(angles) - 0.6, "paper: >= 1 mm\nat every angle", color="white",
-                    fontsize=7, va="top")
+            x = errors.index(1.0) + 0.5
+            ax.axvline(x, color="white", ls="--", lw=1.0)
+            ax.text(x - 0.05, -0.45, "paper: up to here\nat every angle", ha="right", va="bottom", **label)
         if "45" in [f"{float(a):g}" for a in angles]:
             row = [f"{float(a):g}" for a in angles].index("45")
-            ax.plot([len(errors) - 0.7], [row], marker="<", color="white", ms=7)
-            ax.text(len(errors) - 1.0, row + 0.25, "paper: largest", color="white", fontsize=7, ha="right")
+            ax.plot([len(errors) - 0.75], [row], marker="<", color="white", ms=7)
+            ax.text(len(errors) - 0.95, row, "paper: largest tolerance", ha="right", va="center", **label)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
