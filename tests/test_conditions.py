@@ -35,7 +35,7 @@ def test_overrides_are_parsed_by_type():
     ("a=x", "not a valid float"),
     ("a=nan", "not a valid float"),
     ("b=1.5", "not a valid int"),
-    ("on=maybe", "not a valid bool"),
+    ("on=maybe", "is not on or off \\(accepted: on, off"),
     ("mode=half", "not one of"),
     ("zzz=1", "unknown condition 'zzz'"),
     ("novalue", "expects name=value"),
