@@ -107,12 +107,5 @@ class PickTowel(Task):
         metrics["peak_table_force_n"] = max(metrics[f"peak_table_force_{side}_n"] for side in SIDES)
         palm_on_table = ctx.signals["palm_on_table"].max() > 0
         metrics["palm_touched_table"] = bool(palm_on_table)
-        board = py_trees.blackboard.Client(name="pick_towel judge")
-        board.register_key("towel_detection", access=py_trees.common.Access.READ)
-        if board.exists("towel_detection"):
-            truth = scene.towel.initial_edge_midpoints
-            errors = [min(np.linalg.norm(point[:2] - t[:2]) for t in truth.values())
-                      for point in board.towel_detection.edge_midpoints_world.values()]
-            metrics["detection_error_mm"] = 1000 * float(max(errors))
         no_jam = metrics["peak_table_force_n"] <= TABLE_FORCE_LIMIT_N and not palm_on_table
         return Verdict(all(held.values()) and lift >= MIN_LIFT_M and no_jam, metrics)

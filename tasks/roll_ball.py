@@ -17,7 +17,9 @@ Success, from simulator state: the ball still pinched by both fingers after the
 motion, no arm joint moved more than 0.5 deg, and the ball turned at least
 MIN_ROTATION_DEG about the approach axis (rotate) or moved at least
 MIN_TRANSLATION_MM along y_G (translate). Thresholds are about half of what the
-rolling geometry gives, leaving room for slip.
+rolling geometry gives, leaving room for slip. It fails, as it should, with too small
+a swing (`swing_deg=5`: ~10 deg of turn) and with the lateral DOF pinned
+(`lateral_compliance=off`: the commanded swing moves nothing).
 """
 import math
 
@@ -55,6 +57,7 @@ class RollBall(Task):
         Condition("motion", "rotate", choices=("rotate", "translate"), doc="opposite or same-direction swing"),
         Condition("swing_deg", SWING_DEG, 5.0, 35.0, "deg", doc="lateral swing of each finger"),
         Condition("ball_x_offset_m", 0.0, -0.005, 0.005, "m", randomise=True, doc="hand-over error, world x"),
+        Condition("lateral_compliance", True, doc="off: the lateral DOF is pinned by a limiter (nothing can swing)"),
     )
     time_limit_s = 20.0
 
@@ -62,6 +65,7 @@ class RollBall(Task):
         centre = (BALL_CENTRE_XY[0] + ctx.conditions["ball_x_offset_m"], BALL_CENTRE_XY[1],
                   ctx.scene.table_top_z + BALL_HEIGHT_M)
         self.prop = HandedProp(ctx, SIDE, "ball", Ball(radius_m=BALL_RADIUS_M), centre)
+        ctx.scene.grippers[SIDE].lock_lateral(not ctx.conditions["lateral_compliance"])
 
     def build_tree(self, ctx):
         scene = ctx.scene

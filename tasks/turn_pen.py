@@ -9,7 +9,9 @@ turns a pen of radius r by d/r for a contact travel d: 10 deg of swing at ~0.11 
 from the lateral axis is ~19 mm, over three turns of a 5 mm pen, so the threshold
 (MIN_ROLL_DEG) leaves a wide margin for slip.
 Success, from simulator state: the pen still pinched by both fingers, rolled at
-least MIN_ROLL_DEG about its own axis, and no arm joint moved more than 0.5 deg.
+least MIN_ROLL_DEG about its own axis while staying within MAX_TILT_DEG of upright
+(a hand-over 3 mm off centre, pen_x_offset_m=0.003, rolls it but leans it 14 deg:
+a failure), and no arm joint moved more than 0.5 deg.
 """
 import math
 
@@ -34,6 +36,7 @@ GRASP = AbAd(root_flexion_deg=30.0, lateral_deg=0.0, tip_deg=10.0)
 SWING_DEG = 4.5
 SWING_S = 2.0
 MIN_ROLL_DEG = 45.0
+MAX_TILT_DEG = 10.0   # a pen that leans over in the pinch is not being rolled about its axis
 MAX_ARM_MOTION_DEG = 0.5
 
 
@@ -77,5 +80,6 @@ class TurnPen(Task):
             metrics["tilt_deg"] = math.degrees(math.acos(float(np.clip(abs(np.dot(axis0, axis1)), 0.0, 1.0))))
             metrics["drop_mm"] = -1000.0 * float(moved[2])
         rolled = abs(metrics["roll_deg"]) >= MIN_ROLL_DEG
+        upright = metrics["tilt_deg"] < MAX_TILT_DEG
         still = metrics["max_arm_joint_motion_deg"] < MAX_ARM_MOTION_DEG
-        return Verdict(bool(held and rolled and still), metrics)
+        return Verdict(bool(held and rolled and upright and still), metrics)

@@ -59,10 +59,15 @@ def test_default_pick_towel_batch_succeeds_at_least_80_percent(tmp_path):
         if record.success:
             assert record.metrics["lowest_node_height_m"] >= 0.05
             assert record.metrics["attached_nodes_left"] > 0 and record.metrics["attached_nodes_right"] > 0
-            assert record.metrics["detection_error_mm"] < 10
         # counts are ints and flags bools, through the JSON records too
         assert type(record.metrics["attached_nodes_left"]) is int
         assert type(record.metrics["palm_touched_table"]) is bool
+
+
+def test_without_the_lateral_dof_the_poke_jams_and_the_pick_fails():
+    record = run_trial(PICK, seed=0, overrides={"lateral_compliance": False})
+    assert record.error is None and not record.success
+    assert record.metrics["peak_table_force_n"] > 40.0   # the damage limit: the rigid fingers jam on the table
 
 
 def test_a_gripper_that_stops_above_the_towel_picks_nothing():

@@ -42,8 +42,11 @@ class TowelDetection:
         return point, point[:2] - self.edge_midpoints_world[side][:2]
 
 
+GRASP_INSET_M = 0.04  # grasp points lie this far inside the towel from its edge midpoints
+
+
 @timed("perception")
-def detect_towel(frame: RGBDFrame, inset_m: float = 0.04, keep_images: bool = False) -> TowelDetection | None:
+def detect_towel(frame: RGBDFrame, inset_m: float = GRASP_INSET_M, keep_images: bool = False) -> TowelDetection | None:
     """None when no towel is in view."""
     bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)
     mask = cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), HSV_LOW, HSV_HIGH)
