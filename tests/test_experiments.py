@@ -15,12 +15,17 @@ def test_joint_fit_recovers_the_torque_laws_linear_maps():
     assert set(result["paper"]["rmse_deg"]) == {"tip", "root_flexion", "root_lateral"}
 
 
-def test_tracking_follows_slow_waves_in_every_group_and_reports_a_limit():
+def test_tracking_searches_past_the_papers_schedule_until_a_wave_is_missed():
     result = tracking.run()
-    assert tracking.intervals()[0] == 1.3 and tracking.intervals()[-1] < 0.2
+    assert tracking.intervals()[0] == 1.3 and min(tracking.intervals()) < 0.012   # down to ~100 Hz
     for group in ("1", "2", "3"):
         assert result["groups"][group]["waves"][0]["reached"]
-    assert result["max_tracked_hz"] >= 1 / 1.3
+        assert len(result["groups"][group]["waves"]) >= tracking.PAPER_WAVES
+    limit, missed = result["max_tracked_hz"], result["first_untracked_hz"]
+    assert missed is not None and missed > limit >= 1 / 1.3   # the search found where it breaks
+    k = [round(1 / i, 6) for i in tracking.intervals()].index(round(missed, 6))
+    assert any(not g["waves"][k]["reached"] for g in result["groups"].values() if len(g["waves"]) > k)
+    assert all(all(w["reached"] for w in g["waves"][:k]) for g in result["groups"].values())
     assert result["paper"]["max_tracked_hz"] == 5.0
 
 
@@ -63,3 +68,19 @@ def test_approach_tolerance_runs_a_subset_and_reports_per_angle():
 def test_approach_tolerance_refuses_bad_lists():
     result = run_cli("experiment", "approach_tolerance", "--angles", "forty")
     assert result.returncode == 2 and "comma-separated list" in result.stderr
+
+
+def test_holding_is_stiffer_than_regulated_by_its_trapped_air_and_less_so_with_more_air():
+    from app.experiments import holding_stiffness as hs
+    from app.gripper.params import LARGE_BELLOW, JointParams
+    result = hs.run()
+    spring = JointParams().stiffness_nm_per_rad
+    for joint, by_mode in result["joints"].items():
+        assert by_mode["holding"] > 1.15 * by_mode["regulated"]              # the air spring adds to the bellow's
+        for mode in ("regulated", "vented"):
+            assert abs(by_mode[mode] - spring[joint]) < 0.1 * spring[joint]  # the bellow and hinge alone
+    # Ten bellows' worth of extra trapped air (a long tube): K_air ~ 1/V, a much softer spring.
+    roomy = hs.measure("holding", extra_volume_m3=10 * LARGE_BELLOW.area_m2 * LARGE_BELLOW.length_m)
+    for joint in ("root_flexion", "tip"):
+        air = result["joints"][joint]["holding"] - result["joints"][joint]["regulated"]
+        assert roomy[joint] - result["joints"][joint]["regulated"] < 0.3 * air

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 
-NAMES = ("joint_fit", "tracking", "payload", "grasp_force", "approach_tolerance", "tug_stress")
+NAMES = ("joint_fit", "tracking", "payload", "grasp_force", "approach_tolerance", "tug_stress", "holding_stiffness")
 
 
 def load(name: str):

@@ -5,7 +5,8 @@ lateral DOF free the fingers swing and carry the ball with them.)
 
 The paper does not give the pull direction. We pull in the plane of the lateral
 swing, at `--angle` degrees from the gripper axis (0: straight out of the palm, 90:
-purely sideways), 45 by default, and also sweep DIRECTIONS_DEG for the record. Each
+purely sideways), 45 by default, and sweep DIRECTIONS_DEG, reporting the direction
+where the lateral DOF's gain is largest (`largest_gain`). Each
 pull runs with the lateral DOF free and then pinned by a rigid limiter
 (`Gripper.lock_lateral`, paper Fig. 7(a))."""
 from __future__ import annotations
@@ -110,24 +111,32 @@ def run(args=None) -> dict:
     for direction in DIRECTIONS_DEG:
         sweep[f"{direction:g}"] = {"with_lateral_n": pull_out(False, direction, rate)["escape_force_n"],
                                    "without_lateral_n": pull_out(True, direction, rate)["escape_force_n"]}
+    for v in sweep.values():
+        v["gain"] = v["with_lateral_n"] / v["without_lateral_n"] - 1.0 if v["without_lateral_n"] else float("inf")
+    best = max(sweep, key=lambda d: sweep[d]["gain"])
     return {"with_lateral_n": with_n, "without_lateral_n": without_n,
             "ratio": with_n / without_n if without_n else float("inf"),
             "self_weight_multiple": with_n / SELF_WEIGHT_N, "angle_deg": angle, "rate_n_per_s": rate,
             "by_direction_deg": sweep,
+            # The paper gives no pull direction: the direction where the lateral DOF helps most.
+            "largest_gain": {"direction_deg": float(best), "gain": sweep[best]["gain"]},
             "curves": {"with_lateral": free["trace"], "without_lateral": locked["trace"]}, "paper": PAPER}
 
 
 def report(result: dict) -> str:
     paper = result["paper"]
-    sweep = "\n".join(f"  {angle:>4} deg: free {v['with_lateral_n']:6.1f} N, blocked {v['without_lateral_n']:6.1f} N"
-                      for angle, v in result["by_direction_deg"].items())
+    sweep = "\n".join(f"  {angle:>4} deg: free {v['with_lateral_n']:6.1f} N, blocked {v['without_lateral_n']:6.1f} N, "
+                      f"gain {100 * v['gain']:+.0f}%" for angle, v in result["by_direction_deg"].items())
+    best = result["largest_gain"]
     return (f"pull at {result['angle_deg']:g} deg from the gripper axis\n"
             f"                      ours      paper\n"
             f"pull-out, lateral free    {result['with_lateral_n']:7.1f} N  {paper['with_lateral_n']:7.1f} N\n"
             f"pull-out, lateral blocked {result['without_lateral_n']:7.1f} N  < {paper['without_lateral_n']:.0f} N\n"
             f"ratio free / blocked      {result['ratio']:7.2f}    {paper['ratio']:7.2f}\n"
             f"x self-weight (0.39 kg)   {result['self_weight_multiple']:7.1f}    > {paper['self_weight_multiple']:.0f}\n"
-            f"by pull direction:\n{sweep}")
+            f"by pull direction:\n{sweep}\n"
+            f"largest gain from the lateral DOF: {100 * best['gain']:+.0f}% at {best['direction_deg']:g} deg "
+            f"(paper +{100 * (paper['ratio'] - 1):.1f}%, direction not given)")
 
 
 def plot(result: dict, path: str) -> None:

@@ -1,9 +1,15 @@
 """tracking (paper Fig. 8): square-wave pressure references on both grippers, one
-wave per interval, intervals from 1.3 s down by 0.08 s per wave; the schedule ends
-with the first interval below 0.2 s (0.18 s, 5.6 Hz), so that the paper's "up to
-5 Hz" is inside it. A wave is one cycle (reference high for half the interval, low
-for the other half); it is tracked when the measured (sensor) pressure comes within
+wave per interval: the paper's schedule first (intervals from 1.3 s down by 0.08 s
+to the first below 0.2 s, 0.18 s = 5.6 Hz), then shorter and shorter (x0.85 per
+wave) until a wave is no longer tracked, down to ~11 ms (~90 Hz) at most: the
+experiment searches for the model's limit instead of stopping where the paper's
+schedule does. A wave is one cycle (reference high for half the interval, low for
+the other half); it is tracked when the measured (sensor) pressure comes within
 `TOLERANCE_KPA` of the high and of the low reference during their halves.
+`max_tracked_hz`: the highest frequency up to which every group tracked every wave;
+`first_untracked_hz`: the first frequency some group missed (None if none did).
+The limit rests on the valves' time constants and dead time in
+app/gripper/params.py, which are assumptions (see there), not measurements.
 
 Groups: 1 both grippers open and close together (middle and tip bellows);
 2 both swing the same way; 3 they swing opposite ways (lateral pair, +/- half)."""
@@ -17,19 +23,30 @@ from app.gripper.stand import mount_on_stands
 from app.sim.world import World, WorldConfig
 from app.spatial import Pose
 
-DESCRIPTION = "Fig. 8: pressure tracking of square waves, intervals 1.3 s down by 0.08 s"
+DESCRIPTION = "Fig. 8: pressure tracking of square waves, shortened until a wave is missed"
 PAPER = {"max_tracked_hz": 5.0, "first_interval_s": 1.3, "interval_step_s": 0.08, "last_interval_below_s": 0.2}
 TOLERANCE_KPA = 3.0
 HIGH_KPA = 100.0
 
 
+SHRINK = 0.85             # beyond the paper's schedule, each wave this much shorter
+SHORTEST_S = 0.01
+
+
 def intervals() -> list[float]:
+    """The whole schedule: the paper's, then the search to SHORTEST_S."""
     out, interval = [], 1.3
-    while True:
+    while interval >= 0.2:
         out.append(round(interval, 4))
-        if interval < 0.2:
-            return out
         interval -= 0.08
+    out.append(round(interval, 4))        # 0.18 s: the paper's last
+    while interval * SHRINK >= SHORTEST_S:
+        interval *= SHRINK
+        out.append(round(interval, 4))
+    return out
+
+
+PAPER_WAVES = 15   # 1.30, 1.22, ..., 0.26 and 0.18 s: every group runs at least these
 
 
 def _refs(group: int, gripper_index: int, high: bool) -> tuple[float, float, float, float]:
@@ -53,7 +70,9 @@ def run(args=None) -> dict:
     groups = {}
     for group in (1, 2, 3):
         waves, trace = [], {"t": [], "reference": [], "measured": []}
-        for interval in intervals():
+        for k, interval in enumerate(intervals()):
+            if k >= PAPER_WAVES and not waves[-1]["reached"]:
+                break   # this group's limit is found
             reached = []
             for high in (True, False):
                 for i, g in enumerate(grippers):
@@ -74,22 +93,28 @@ def run(args=None) -> dict:
             waves.append({"interval_s": interval, "frequency_hz": 1.0 / interval, "reached": all(reached)})
         groups[str(group)] = {"waves": waves, "trace": trace}
     world.close()
-    max_hz = 0.0
-    for i, interval in enumerate(intervals()):
-        if all(groups[g]["waves"][i]["reached"] for g in groups):
-            max_hz = 1.0 / interval
-        else:
-            break
-    return {"groups": groups, "max_tracked_hz": max_hz, "tolerance_kpa": TOLERANCE_KPA, "paper": PAPER}
+    first_miss = min(next((k for k, w in enumerate(g["waves"]) if not w["reached"]), len(g["waves"]))
+                     for g in groups.values())
+    schedule = intervals()
+    max_hz = 1.0 / schedule[first_miss - 1] if first_miss > 0 else 0.0
+    first_untracked = 1.0 / schedule[first_miss] if first_miss < min(len(g["waves"]) for g in groups.values()) \
+        else None
+    return {"groups": groups, "max_tracked_hz": max_hz, "first_untracked_hz": first_untracked,
+            "tolerance_kpa": TOLERANCE_KPA, "paper": PAPER}
 
 
 def report(result: dict) -> str:
     lines = ["interval (s)  freq (Hz)  group1  group2  group3"]
-    for i, interval in enumerate(intervals()):
-        marks = ["yes" if result["groups"][g]["waves"][i]["reached"] else "NO" for g in ("1", "2", "3")]
-        lines.append(f"{interval:12.2f} {1 / interval:10.2f}  " + "  ".join(f"{m:>6}" for m in marks))
-    lines.append(f"max tracked frequency: ours {result['max_tracked_hz']:.2f} Hz, "
-                 f"paper {result['paper']['max_tracked_hz']:.1f} Hz (within {result['tolerance_kpa']} kPa)")
+    rows = max(len(g["waves"]) for g in result["groups"].values())
+    for i, interval in enumerate(intervals()[:rows]):
+        marks = [("yes" if waves[i]["reached"] else "NO") if i < len(waves) else "-"
+                 for waves in (result["groups"][g]["waves"] for g in ("1", "2", "3"))]
+        lines.append(f"{interval:12.3f} {1 / interval:10.2f}  " + "  ".join(f"{m:>6}" for m in marks))
+    untracked = result["first_untracked_hz"]
+    lines.append(f"max tracked frequency: ours {result['max_tracked_hz']:.2f} Hz (first missed: "
+                 f"{f'{untracked:.2f} Hz' if untracked else 'none down to 11 ms'}), "
+                 f"paper {result['paper']['max_tracked_hz']:.1f} Hz (within {result['tolerance_kpa']} kPa); "
+                 f"not reproduced as such: the valve time constants behind it are assumptions")
     return "\n".join(lines)
 
 

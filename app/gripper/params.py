@@ -20,6 +20,10 @@ Table I lists the small bellow's diameters (37.56 / 32.37 mm) above the large
 one's (30.5 / 23 mm), against the text ("the lateral muscles had smaller diameter
 than the main muscle"); we read the two rows as swapped. Effective area: the mean of
 a bellow's outer and inner diameter.
+
+Constants the paper does not give are marked ASSUMPTION with what they were chosen
+to match; an experiment that compares against a number one of them was tuned to is
+a calibrated comparison, not a reproduction (see the README's paper table).
 """
 from __future__ import annotations
 
@@ -40,7 +44,9 @@ def _disc_area(outer_mm: float, inner_mm: float) -> float:
 class BellowSpec:
     length_m: float          # free length (Table I l2 / l2')
     area_m2: float           # effective area
-    dead_volume_m3: float    # tubing and fittings between valve and bellow
+    dead_volume_m3: float    # tubing and fittings between valve and bellow (ASSUMPTION: a few cm^3
+    #                          of tubing; not in the paper. With the bellow's own volume it sets
+    #                          Holding's air spring, K_air ~ 1/V: `experiment holding_stiffness`)
 
 
 LARGE_BELLOW = BellowSpec(0.044, _disc_area(37.56, 32.37), 3e-6)
@@ -62,8 +68,9 @@ class GeometryParams:
     # it up to the tip's joint limit.
     proximal_pad_span: tuple[float, float] = (0.10, 0.78)
     distal_pad_span: tuple[float, float] = (0.15, 0.95)
-    # Moment arms of each bellow about the joints it spans (m). Chosen with the
-    # areas and pressures so that the blocked forces land near Table II.
+    # Moment arms of each bellow about the joints it spans (m). ASSUMPTION: chosen with
+    # the areas and pressures so that the blocked forces land near Table II, which makes
+    # `experiment grasp_force` a calibrated comparison.
     root_flexion_arm_m: float = 0.0112
     root_lateral_arm_m: float = 0.016
     tip_arm_m: float = 0.0070
@@ -74,7 +81,8 @@ class GeometryParams:
 
 @dataclass(frozen=True)
 class MassParams:
-    # Total 0.39 kg (paper Table II): palm with valves' fittings, then per finger.
+    # Total 0.39 kg (paper Table II): palm with valves' fittings, then per finger
+    # (ASSUMPTION: the split between palm and links; only the total is given).
     palm_kg: float = 0.200
     knuckle_kg: float = 0.010
     proximal_kg: float = 0.050
@@ -89,7 +97,11 @@ class MassParams:
 @dataclass(frozen=True)
 class JointParams:
     """Passive mechanics per joint: bellow + hinge stiffness about the rest angle,
-    viscous damping, limits (rad), and an added rotor-like inertia (see `armature`)."""
+    viscous damping, limits (rad), and an added rotor-like inertia (see `armature`).
+    ASSUMPTION: stiffness and damping are not in the paper. Stiffness is chosen with
+    the moment arms so that the board's pressure range spans each joint's range (the
+    slope k = A r / K_b of the paper's linear maps, Fig. 6); damping so that a step
+    settles without ringing. Limits follow the paper's stated ranges."""
     rest_rad: dict = field(default_factory=lambda: {"root_lateral": 0.0, "root_flexion": math.radians(-10),
                                                      "tip": 0.0})
     stiffness_nm_per_rad: dict = field(default_factory=lambda: {"root_lateral": 2.06, "root_flexion": 1.23,
@@ -115,16 +127,19 @@ class PneumaticParams:
     max_kpa: float = 120.0             # highest chamber reference (EVA bellow limit)
     min_kpa: float = -50.0             # lowest chamber reference
     atmosphere_kpa_abs: float = 101.325
-    polytropic_n: float = 1.2          # between isothermal (1.0) and adiabatic (1.4)
+    polytropic_n: float = 1.2          # ASSUMPTION: between isothermal (1.0) and adiabatic (1.4)
     # First-order flow lags through the valves at full opening, for a chamber of the
     # large bellow's volume (scaled by volume for the others); deflation is slower.
+    # ASSUMPTION (the three below): chosen to match Fig. 8, "reaches the reference at
+    # least once per cycle up to 5 Hz"; `experiment tracking` is therefore a calibrated
+    # comparison (it finds 5.6 Hz tracked, 6.5 Hz missed), not a reproduction.
     inflate_tau_s: float = 0.025
     deflate_tau_s: float = 0.035
     dead_time_s: float = 0.004         # valve switching delay (two physics steps)
     # The board sizes each PWM duty to remove the fraction of the pressure error that
     # this closed-loop time constant asks for in one step, given what a fully open
     # valve can pass; large errors saturate at 100% (flow-limited).
-    closed_loop_tau_s: float = 0.010   # loop gain 0.19 per 480 Hz step: well damped
+    closed_loop_tau_s: float = 0.010   # ASSUMPTION: the board's loop; gain 0.19 per 480 Hz step, well damped
     sensor_noise_kpa: float = 0.3      # Honeywell SSC 60 psi: +/-0.25% FSS
 
 
@@ -134,5 +149,5 @@ class GripperParams:
     mass: MassParams = MassParams()
     joints: JointParams = JointParams()
     pneumatics: PneumaticParams = PneumaticParams()
-    pad_friction: float = 1.2          # silicone on dry objects
-    link_friction: float = 0.4         # 3D-printed links
+    pad_friction: float = 1.2          # ASSUMPTION: silicone on dry objects (typical 1-1.5; not measured)
+    link_friction: float = 0.4         # ASSUMPTION: 3D-printed links
