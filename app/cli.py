@@ -31,6 +31,8 @@ def main(argv: list[str]) -> int:
             return _experiment(argv[1:])
         if argv[:1] == ["new-task"]:
             return _new_task(argv[1:])
+        if argv[:1] == ["report"]:
+            return _report(argv[1:])
         return _tasks(argv)
     except (UsageError, TaskLoadError, ConditionError, BatchSetupError) as e:
         print(f"run.py: error: {e}", file=sys.stderr)
@@ -43,7 +45,8 @@ def main(argv: list[str]) -> int:
 def _task_parser() -> argparse.ArgumentParser:
     p = Parser(prog="run.py", description="BHG-6 dual-arm simulator. Without --trials, runs one trial of TASK. "
                 "Other commands (each has --help): 'run.py bench {sim,gripper,planning,trial,batch}', "
-                "'run.py experiment NAME', 'run.py new-task NAME' (a task file to start from).")
+                "'run.py experiment NAME', 'run.py report' (the simulator against the paper), "
+                "'run.py new-task NAME' (a task file to start from).")
     p.add_argument("task", nargs="?", help="built-in task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the built-in tasks")
     p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")
@@ -201,6 +204,45 @@ def _experiment(argv: list[str]) -> int:
     print(json.dumps(result, indent=2) if args.json else module.report(result))
     if args.plot:
         module.plot(result, args.plot)
+    return 0
+
+
+def _report(argv: list[str]) -> int:
+    from app import experiments
+    from app.report.build import build_report
+
+    p = Parser(prog="run.py report", description="Run every experiment and a small batch of every task; write "
+               "DIR/report.md, a self-contained DIR/report.html and DIR/report.json: every number the paper gives "
+               "beside ours, labelled reproduced, not reproduced, calibrated or model check.")
+    p.add_argument("--out", metavar="DIR", help="output folder (default: results/report-TIMESTAMP)")
+    p.add_argument("--quick", action="store_true", help="a smaller run: 2 seeds a task, a small Fig. 13 grid "
+                   "(about 10 minutes on 2 cores; the full report takes over an hour)")
+    p.add_argument("--backend", choices=BACKENDS, default="local", help="where task trials run")
+    p.add_argument("--workers", type=positive_int, help="concurrent trials (default: every CPU)")
+    p.add_argument("--tasks", help="comma-separated tasks (default: every built-in task)")
+    p.add_argument("--experiments", help=f"comma-separated (default: all of {', '.join(experiments.NAMES)})")
+    p.add_argument("--seeds", type=positive_int, help="seeds a task (default 2 quick, 10 full)")
+    args = p.parse_args(argv)
+
+    def chosen(text, known, what):
+        if text is None:
+            return None
+        names = [n.strip() for n in text.split(",") if n.strip()]
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise UsageError(f"--{what}: unknown {', '.join(unknown)} (available: {', '.join(sorted(known))})")
+        return names
+
+    tasks = chosen(args.tasks, builtin_tasks(), "tasks")
+    names = chosen(args.experiments, experiments.NAMES, "experiments")
+    out = Path(args.out) if args.out else Path("results") / f"report-{time.strftime('%Y%m%d-%H%M%S')}"
+    writable_folder(str(out), "--out")
+    report = build_report(out, args.quick, args.backend, args.workers, tasks, names, args.seeds)
+    counts = {}
+    for row in report["paper_rows"]:
+        counts[row["label"]] = counts.get(row["label"], 0) + 1
+    print(f"report: {out / 'report.html'} (also report.md, report.json), {report['run_time_s'] / 60:.1f} min; "
+          f"paper rows: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     return 0
 
 

@@ -114,7 +114,7 @@ def report(result: dict) -> str:
     lines.append(f"max tracked frequency: ours {result['max_tracked_hz']:.2f} Hz (first missed: "
                  f"{f'{untracked:.2f} Hz' if untracked else 'none down to 11 ms'}), "
                  f"paper {result['paper']['max_tracked_hz']:.1f} Hz (within {result['tolerance_kpa']} kPa); "
-                 f"not reproduced as such: the valve time constants behind it are assumptions")
+                 f"calibrated: the valves' time constants were chosen to match the paper's 5 Hz")
     return "\n".join(lines)
 
 

@@ -1,0 +1,1 @@
+"""`run.py report`: the simulator against the paper, every number labelled honestly."""
