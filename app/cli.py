@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 from app.bench.command import bench_main
+from app.gripper.calibration import (PARAMS_ENV, CalibrationError, fit_joint_maps, joint_overrides,
+                                     load_params_file, read_rows)
 from app.cli_args import MAX_SEED, Parser, UsageError, positive_float, positive_int, seed, writable_folder
 from app.task_api.conditions import ConditionError, parse_overrides
 from app.sim.video import VIEWS
@@ -25,6 +27,9 @@ from app.trials.runner import run_trial
 
 def main(argv: list[str]) -> int:
     try:
+        argv = _take_params(argv)
+        if argv[:1] == ["calibrate"]:
+            return _calibrate(argv[1:])
         if argv[:1] == ["bench"]:
             return bench_main(argv[1:])
         if argv[:1] == ["experiment"]:
@@ -34,7 +39,7 @@ def main(argv: list[str]) -> int:
         if argv[:1] == ["report"]:
             return _report(argv[1:])
         return _tasks(argv)
-    except (UsageError, TaskLoadError, ConditionError, BatchSetupError) as e:
+    except (UsageError, TaskLoadError, ConditionError, BatchSetupError, CalibrationError) as e:
         print(f"run.py: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -46,7 +51,8 @@ def _task_parser() -> argparse.ArgumentParser:
     p = Parser(prog="run.py", description="BHG-6 dual-arm simulator. Without --trials, runs one trial of TASK. "
                 "Other commands (each has --help): 'run.py bench {sim,gripper,planning,trial,batch}', "
                 "'run.py experiment NAME', 'run.py report' (the simulator against the paper), "
-                "'run.py new-task NAME' (a task file to start from).")
+                "'run.py new-task NAME' (a task file to start from), 'run.py calibrate joint_fit --csv F --out P' "
+                "(fit lab data; then --params P with any command).")
     p.add_argument("task", nargs="?", help="built-in task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the built-in tasks")
     p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")
@@ -204,6 +210,53 @@ def _experiment(argv: list[str]) -> int:
     print(json.dumps(result, indent=2) if args.json else module.report(result))
     if args.plot:
         module.plot(result, args.plot)
+    return 0
+
+
+def _take_params(argv: list[str]) -> list[str]:
+    """`--params FILE` (anywhere, with any command): every gripper of this run and of its
+    worker processes uses the calibrated parameters in FILE."""
+    if "--params" not in argv and not any(a.startswith("--params=") for a in argv):
+        return argv
+    rest, path = [], None
+    items = iter(argv)
+    for item in items:
+        if item == "--params":
+            path = next(items, None)
+            if path is None:
+                raise UsageError("--params needs a file (from run.py calibrate)")
+        elif item.startswith("--params="):
+            path = item.split("=", 1)[1]
+        else:
+            rest.append(item)
+    os.environ[PARAMS_ENV] = load_params_file(path)
+    return rest
+
+
+def _calibrate(argv: list[str]) -> int:
+    p = Parser(prog="run.py calibrate", description="Fit the model to a real gripper's measurements and write a "
+               "parameter file for --params. CSV: a header and rows joint,pressure_kpa,angle_deg (joint: tip, "
+               "root_flexion or root_lateral; root_lateral's pressure is p_pos - p_neg).")
+    p.add_argument("what", choices=["joint_fit"], help="joint_fit: each joint's pressure-angle line (k, b)")
+    p.add_argument("--csv", required=True, metavar="FILE", help="the measurements")
+    p.add_argument("--out", required=True, metavar="PARAMS.json", help="the parameter file to write")
+    p.add_argument("--json", action="store_true", help="print joints.{name}.{k,b,rmse_deg} as JSON")
+    args = p.parse_args(argv)
+    fits = fit_joint_maps(read_rows(args.csv))
+    overrides = joint_overrides(fits)
+    out = Path(args.out)
+    writable_folder(str(out.resolve().parent), "--out")
+    out.write_text(json.dumps({"source": "joint_fit", "csv": str(Path(args.csv).resolve()), "joints": fits,
+                               "gripper": {"joints": overrides}}, indent=2) + "\n")
+    summary = {"joints": {j: {"k": f["k_deg_per_kpa"], "b": f["b_deg"], "rmse_deg": f["rmse_deg"]}
+                          for j, f in fits.items()}, "out": str(out)}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for j, f in fits.items():
+            print(f"{j:<13} k {f['k_deg_per_kpa']:.4f} deg/kPa  b {f['b_deg']:+.2f} deg  RMSE {f['rmse_deg']:.3f} deg "
+                  f"({f['rows']} rows)")
+        print(f"wrote {out}: use it with  python run.py --params {out} TASK  (or experiment / report)")
     return 0
 
 

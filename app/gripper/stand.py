@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
+from app.gripper.calibration import active_params
 from app.gripper.gripper import Gripper
 from app.gripper.params import GripperParams
 from app.gripper.system import GripperSystem
@@ -12,15 +13,17 @@ from app.sim.world import World
 from app.spatial import Pose
 
 
-def mount_on_stand(world: World, pose: Pose = Pose((0.0, 0.0, 0.5)), params: GripperParams = GripperParams(),
+def mount_on_stand(world: World, pose: Pose = Pose((0.0, 0.0, 0.5)), params: GripperParams | None = None,
                    rng: np.random.Generator | None = None) -> Gripper:
-    """Load the gripper with its palm fixed at `pose` (the palm frame is the flange frame)."""
+    """Load the gripper with its palm fixed at `pose` (the palm frame is the flange frame).
+    `params`: default the active ones (`calibration.active_params`)."""
     return mount_on_stands(world, {"stand": pose}, params, rng)["stand"]
 
 
-def mount_on_stands(world: World, poses: dict[str, Pose], params: GripperParams = GripperParams(),
+def mount_on_stands(world: World, poses: dict[str, Pose], params: GripperParams | None = None,
                     rng: np.random.Generator | None = None) -> dict[str, Gripper]:
     """Several grippers on fixed stands, driven by one control board."""
+    params = params if params is not None else active_params()
     path = STANDALONE_PATH
     if params != GripperParams():  # non-default geometry: write its own file
         import tempfile

@@ -17,6 +17,7 @@ import pybullet as p
 from app.arm.arm import Arm
 from app.arm.spec import ArmSpec
 from app.gripper.bellow_visuals import BellowVisuals
+from app.gripper.calibration import active_params
 from app.gripper.gripper import Gripper
 from app.gripper.system import GripperSystem
 from app.gripper.layer_pinch import LayerPinch, PinchRule
@@ -65,7 +66,8 @@ class SceneConfig:
     )
     arm_spec: ArmSpec = ArmSpec()
     # A BHG-6 on each flange; None builds bare arms (flange-only scenes, benchmarks).
-    gripper: GripperParams | None = GripperParams()
+    # The active parameters (defaults, or a calibrated file given with --params).
+    gripper: GripperParams | None = field(default_factory=active_params)
     show_bellows: bool = True  # the paper's five-sphere bellows, when someone watches (GUI, video)
     towel: TowelConfig | None = None  # a towel on the table, settled before the task starts
     pinch_rule: PinchRule = PinchRule()  # the towel pinch's thresholds (app/gripper/layer_pinch.py)

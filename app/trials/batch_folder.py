@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import subprocess
 from pathlib import Path
 
+from app.gripper.calibration import PARAMS_ENV
 from app.trials.records import TrialRecord
 
 TRIALS_FILE = "trials.jsonl"
@@ -50,13 +52,15 @@ def _git_commit() -> str | None:
 
 def batch_identity(task_name: str, task_file: str | None, overrides: dict, signals: bool) -> dict:
     file_hash = hashlib.sha256(Path(task_file).read_bytes()).hexdigest()[:16] if task_file else None
+    params = os.environ.get(PARAMS_ENV)   # a calibrated gripper (--params)
     return {"task": task_name, "task_file": str(Path(task_file).resolve()) if task_file else None,
             "task_file_sha256": file_hash, "overrides": overrides, "signals": signals,
+            "gripper_params_sha256": hashlib.sha256(params.encode()).hexdigest()[:16] if params else None,
             "code_version": code_version(), "git_commit": _git_commit()}
 
 
 # What must match for --resume (the file's path and the git commit are for people).
-MUST_MATCH = ("task", "task_file_sha256", "overrides", "signals", "code_version")
+MUST_MATCH = ("task", "task_file_sha256", "overrides", "signals", "gripper_params_sha256", "code_version")
 
 
 def read_records(path: Path) -> tuple[list[TrialRecord], bool]:

@@ -24,6 +24,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from app.gripper.calibration import PARAMS_ENV
 from app.native_output import silenced
 from app.trials.records import TrialRecord
 from app.trials.registry import TaskRef
@@ -71,8 +72,9 @@ class RayPool:
             # setting applies); our own one-line error says what failed.
             with silenced((2,)):
                 if address:
+                    env = {PARAMS_ENV: os.environ[PARAMS_ENV]} if os.environ.get(PARAMS_ENV) else {}
                     ray.init(address=address, runtime_env={"working_dir": str(PROJECT_ROOT),
-                                                           "excludes": UPLOAD_EXCLUDES}, **quiet)
+                                                           "excludes": UPLOAD_EXCLUDES, "env_vars": env}, **quiet)
                 else:
                     ray.init(num_cpus=workers or os.cpu_count() or 1, _node_ip_address="127.0.0.1",
                              include_dashboard=False, **quiet)
