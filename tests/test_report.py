@@ -29,7 +29,8 @@ def test_rows_are_labelled_from_the_measurement_not_the_wish():
     labels = {r["quantity"]: r["label"] for r in paper_rows({"tug_stress": tug})}
     assert labels["rod stress, both compliant / one side compliant, Fig. 12"] == "reproduced"
     assert labels["rod stress, both compliant / none compliant, Fig. 12"] == "not reproduced"
-    tolerance = {"seeds": 1, "angles": {"0": {"max_tolerated_mm": 0.0}, "45": {"max_tolerated_mm": 2.0}}}
+    tolerance = {"seeds": 1, "errors_mm": [0.0, 1.0, 2.0],
+                 "angles": {"0": {"max_tolerated_mm": 0.0}, "45": {"max_tolerated_mm": 2.0}}}
     labels = {r["quantity"]: r["label"] for r in paper_rows({"approach_tolerance": tolerance})}
     assert labels["vertical error tolerated at every approach angle (mm), Fig. 13"] == "not reproduced"
     assert labels["approach angle with the largest tolerance (deg), Fig. 13"] == "reproduced"

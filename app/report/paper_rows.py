@@ -90,8 +90,10 @@ def paper_rows(results: dict[str, dict]) -> list[dict]:
         rows.append(_row("vertical error tolerated at every approach angle (mm), Fig. 13", ">= 1",
                          None if low < 0 else low, "reproduced" if low >= 1 else "not reproduced",
                          "run.py experiment approach_tolerance",
-                         f"angles {', '.join(f'{a:g}' for a in sorted(tolerated))} deg, {r['seeds']} seed(s) a cell",
-                         band=">= 1"))
+                         "largest error picked up in at least half the seeds, from 0 mm up: " + ", ".join(
+                             f"{a:g} deg {'none' if tolerated[a] is None else f'{tolerated[a]:g} mm'}"
+                             for a in sorted(tolerated)) + f"; {r['seeds']} seed(s) a cell, errors "
+                         f"{min(r['errors_mm']):g}-{max(r['errors_mm']):g} mm", band=">= 1"))
         best = max(values)
         at = sorted(a for a, v in zip(tolerated, values) if v == best)
         rows.append(_row("approach angle with the largest tolerance (deg), Fig. 13", 45,
