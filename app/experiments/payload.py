@@ -11,11 +11,13 @@ pull runs with the lateral DOF free and then pinned by a rigid limiter
 (`Gripper.lock_lateral`, paper Fig. 7(a))."""
 from __future__ import annotations
 
-import numpy as np
-import pybullet as p
-
 import argparse
 import math
+import sys
+
+import numpy as np
+import pybullet as p
+from tqdm import tqdm
 
 from app.experiments.common import STAND_POSE, new_figure
 from app.gripper.modes import Open, Power
@@ -105,12 +107,19 @@ def pull_out(lateral_locked: bool, angle_deg: float = DEFAULT_ANGLE_DEG, rate: f
 def run(args=None) -> dict:
     rate = getattr(args, "rate", RATE_N_PER_S)
     angle = getattr(args, "angle", DEFAULT_ANGLE_DEG)
-    free, locked = pull_out(False, angle, rate), pull_out(True, angle, rate)
-    with_n, without_n = free["escape_force_n"], locked["escape_force_n"]
-    sweep = {}
-    for direction in DIRECTIONS_DEG:
-        sweep[f"{direction:g}"] = {"with_lateral_n": pull_out(False, direction, rate)["escape_force_n"],
-                                   "without_lateral_n": pull_out(True, direction, rate)["escape_force_n"]}
+    with tqdm(total=2 + 2 * len(DIRECTIONS_DEG), desc="payload", unit="pull", file=sys.stderr, disable=None,
+              leave=False) as bar:
+        def pull(locked, direction):
+            result = pull_out(locked, direction, rate)
+            bar.update(1)
+            return result
+
+        free, locked = pull(False, angle), pull(True, angle)
+        with_n, without_n = free["escape_force_n"], locked["escape_force_n"]
+        sweep = {}
+        for direction in DIRECTIONS_DEG:
+            sweep[f"{direction:g}"] = {"with_lateral_n": pull(False, direction)["escape_force_n"],
+                                       "without_lateral_n": pull(True, direction)["escape_force_n"]}
     for v in sweep.values():
         v["gain"] = v["with_lateral_n"] / v["without_lateral_n"] - 1.0 if v["without_lateral_n"] else float("inf")
     best = max(sweep, key=lambda d: sweep[d]["gain"])
