@@ -45,6 +45,24 @@ def test_perception_finds_both_edge_midpoints_within_a_centimetre(centre, yaw_de
     world.close()
 
 
+def test_the_video_weave_shows_only_in_video_frames(tmp_path):
+    from app.sim.video import VideoRecorder
+    world = World()
+    scene = build_scene(world, SceneConfig(towel=TowelConfig()))
+    scene.watch()   # what a video adds besides the weave (the bellows' visuals), so compare like with like
+    before = scene.camera.capture().rgb
+    recorder = VideoRecorder(scene, str(tmp_path / "v.mp4"), view="overview")
+    frames = []
+    recorder._writer = type("Sink", (), {"send": lambda self, f: frames.append(f), "close": lambda self: None})()
+    recorder.sample()
+    after = scene.camera.capture().rgb
+    assert np.array_equal(before, after)           # the head camera (and its detection) sees the plain towel
+    blues = frames[0][(frames[0][:, :, 2] > 120) & (frames[0][:, :, 0] < 60)]
+    dark = frames[0][(frames[0][:, :, 2] > 50) & (frames[0][:, :, 2] < 150) & (frames[0][:, :, 0] < 30)]
+    assert len(blues) > 500 and len(dark) > 500     # the video frame shows the checker's two blues
+    world.close()
+
+
 def test_no_towel_no_detection():
     world = World()
     scene = build_scene(world)

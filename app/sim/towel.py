@@ -13,9 +13,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pybullet as p
-import trimesh
 
 GENERATED = Path(__file__).resolve().parents[2] / "assets" / "generated"
 
@@ -49,19 +49,38 @@ def grid_triangles(n: int) -> np.ndarray:
 
 
 def grid_mesh_path(config: TowelConfig) -> str:
-    """An OBJ of the flat grid centred on the origin (cached by size and resolution)."""
+    """An OBJ of the flat grid centred on the origin (cached by size and resolution),
+    with texture coordinates (the grid's own x, y over 0..1) so a video can draw a
+    weave on it; the simulation reads the vertices and faces only."""
     n, size = config.nodes_per_side, config.size_m
-    path = GENERATED / f"towel_{n}x{n}_{size:.3f}m.obj"
+    path = GENERATED / f"towel_{n}x{n}_{size:.3f}m_uv.obj"
     if path.exists():
         return str(path)
     xs = np.linspace(-size / 2, size / 2, n)
-    vertices = np.array([[x, y, 0.0] for y in xs for x in xs])
-    faces = grid_triangles(n)
+    lines = [f"v {x:.8f} {y:.8f} {0.0:.8f}" for y in xs for x in xs]
+    lines += [f"vt {(x + size / 2) / size:.8f} {(y + size / 2) / size:.8f}" for y in xs for x in xs]
+    lines += ["f " + " ".join(f"{i + 1}/{i + 1}" for i in face) for face in grid_triangles(n)]
     GENERATED.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=GENERATED, suffix=".obj")
-    os.close(fd)
-    trimesh.Trimesh(vertices, faces, process=False).export(tmp)
+    with os.fdopen(fd, "w") as f:
+        f.write("\n".join(lines) + "\n")
     os.replace(tmp, path)  # parallel workers may write the same file at once
+    return str(path)
+
+
+def weave_texture_path(squares: int = 12, pixels: int = 16) -> str:
+    """A checker of the towel's blue and a darker blue (cached PNG)."""
+    path = GENERATED / f"towel_weave_{squares}.png"
+    if not path.exists():
+        light, dark = (217, 64, 26), (120, 33, 13)   # BGR
+        cells = (np.add.outer(np.arange(squares), np.arange(squares)) % 2).astype(bool)
+        image = np.where(cells[..., None], np.array(dark, np.uint8), np.array(light, np.uint8))
+        image = np.kron(image, np.ones((pixels, pixels, 1), np.uint8)).astype(np.uint8)
+        GENERATED.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=GENERATED, suffix=".png")
+        os.close(fd)
+        cv2.imwrite(tmp, image)
+        os.replace(tmp, path)
     return str(path)
 
 
@@ -79,8 +98,22 @@ class Towel:
             collisionMargin=c.collision_margin_m, physicsClientId=cid)
         p.changeVisualShape(self.body, -1, rgbaColor=list(c.rgba), flags=p.VISUAL_SHAPE_DOUBLE_SIDED,
                             physicsClientId=cid)
+        self._weave = None
         self.n = c.nodes_per_side
         self.triangles = grid_triangles(self.n)  # the simulation mesh keeps the OBJ's vertex order
+
+    def show_weave(self, on: bool) -> None:
+        """Draw the towel with a two-blue checker (videos: the tiny renderer shades cloth in
+        one flat colour, so without it a fold does not show) or back in its plain colour
+        (what the head camera and its detection see)."""
+        if on:
+            if self._weave is None:
+                self._weave = p.loadTexture(weave_texture_path(), physicsClientId=self.cid)
+            p.changeVisualShape(self.body, -1, textureUniqueId=self._weave, rgbaColor=[1, 1, 1, 1],
+                                physicsClientId=self.cid)
+        else:
+            p.changeVisualShape(self.body, -1, textureUniqueId=-1, rgbaColor=list(self.config.rgba),
+                                physicsClientId=self.cid)
 
     def node_positions(self) -> np.ndarray:
         _, positions = p.getMeshData(self.body, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=self.cid)

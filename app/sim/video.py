@@ -1,9 +1,10 @@
 """Record a trial as an H.264 MP4 (plays in browsers and common players).
 
 Frames come from PyBullet's tiny renderer, so videos look the same headless or not,
-lit from above the robot's shoulder, with shadows in the overview: the tiny renderer
-draws PyBullet's cloth in one flat colour, so a lifted or folded towel reads by its
-outline and the shadow it casts. Views:
+in its default light, with shadows in the overview. The renderer draws cloth in one
+flat colour, so for each video frame the towel wears a two-blue checker
+(`Towel.show_weave`) that shows its folds and drape, and takes it off again before
+anything else renders (the head camera sees the plain towel). Views:
 `overview` frames the table and both arms from the front right; `grippers` shows
 each gripper close up, seen across its fingers (along the gripper's y axis, so
 both fingers and what is between them are visible); `both` (the default) puts the
@@ -20,8 +21,9 @@ from app.spatial import quat_to_matrix
 
 VIEWS = ("overview", "grippers", "both")
 OVERVIEW_EYE, OVERVIEW_TARGET = (1.20, 0.62, 1.42), (0.38, 0.0, 0.86)
-LIGHT = dict(lightDirection=[0.6, 0.4, 1.0], lightColor=[1.0, 1.0, 1.0], lightAmbientCoeff=0.45,
-             lightDiffuseCoeff=0.65, lightSpecularCoeff=0.05, shadow=1)
+# No light direction or coefficients, and the shadow flag set back off after each frame:
+# PyBullet's tiny renderer keeps the last ones it was given for every later image of the
+# client, the head camera's too (measured), so a video would change what perception sees.
 CLOSE_UP_DISTANCE_M = 0.34     # camera to the fingers
 CLOSE_UP_DEPTH_M = 0.15        # the point looked at: this far from the flange along the tool axis
 
@@ -52,8 +54,8 @@ class VideoRecorder:
 
     def _render(self, size, view, projection, shadow: int = 1) -> np.ndarray:
         w, h = size
-        rgba = p.getCameraImage(w, h, view, projection, renderer=p.ER_TINY_RENDERER,
-                                physicsClientId=self.scene.world.cid, **{**LIGHT, "shadow": shadow})[2]
+        rgba = p.getCameraImage(w, h, view, projection, renderer=p.ER_TINY_RENDERER, shadow=shadow,
+                                physicsClientId=self.scene.world.cid)[2]
         return np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3]
 
     def _close_up(self, side: str) -> np.ndarray:
@@ -73,12 +75,19 @@ class VideoRecorder:
             return
         self._next += 1.0 / self.fps
         self.scene.prepare_render()
+        towel = self.scene.towel
+        if towel is not None:
+            towel.show_weave(True)   # for this frame only: the head camera sees the plain towel
         parts = []
         if self.view in ("overview", "both"):
             parts.append(self._render(self.overview_size, *self._overview))
         if self.view in ("grippers", "both"):
             close = [self._close_up(side) for side in ("left", "right") if side in self.scene.arms]
             parts.append(np.vstack(close) if self.view == "both" else np.hstack(close))
+        if towel is not None:
+            towel.show_weave(False)
+        # Shadows off again for whoever renders next (a one-pixel image is enough to set it).
+        p.getCameraImage(1, 1, renderer=p.ER_TINY_RENDERER, shadow=0, physicsClientId=self.scene.world.cid)
         frame = np.hstack(parts) if len(parts) > 1 else parts[0]
         self._writer.send(np.ascontiguousarray(frame))
         self.frames += 1
