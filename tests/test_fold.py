@@ -61,8 +61,7 @@ def folds():
     from app.trials.registry import TaskRef
     once = {"folds": 1, "carry_away": False}
     jobs = [(1, once), (1, {**once, "release_height_mm": 100.0})]
-    records = run_jobs(TaskRef(name="fold_towel"), "fold_towel", jobs, workers=2)
-    return sorted(records, key=lambda r: r.conditions["release_height_mm"])
+    return run_jobs(TaskRef(name="fold_towel"), "fold_towel", jobs, workers=2)   # in job order
 
 
 def test_the_two_gripper_fold_lays_the_near_half_over_the_far_one(folds):

@@ -7,25 +7,18 @@ from app.trials.batch import run_jobs
 from app.trials.registry import TaskRef
 
 
-def _by_job(task: str, jobs: list) -> list:
-    """Records in job order (run_jobs returns them as they finish); jobs differ in seed or overrides."""
-    records = run_jobs(TaskRef(name=task), task, jobs, workers=2)
-    return [next(r for r in records if r.seed == seed and all(r.conditions[k] == v for k, v in overrides.items()))
-            for seed, overrides in jobs]
-
-
 @pytest.fixture(scope="module")
 def ball():
-    rotate, translate, small, pinned = _by_job("roll_ball", [
+    rotate, translate, small, pinned = run_jobs(TaskRef(name="roll_ball"), "roll_ball", [
         (0, {"motion": "rotate", "swing_deg": 25.0, "lateral_compliance": True}), (0, {"motion": "translate"}),
-        (0, {"swing_deg": 5.0}), (0, {"lateral_compliance": False})])
+        (0, {"swing_deg": 5.0}), (0, {"lateral_compliance": False})], workers=2)   # in job order
     return {"rotate": rotate, "translate": translate, "small": small, "pinned": pinned}
 
 
 @pytest.fixture(scope="module")
 def pen():
-    default, wide, off_centre = _by_job("turn_pen", [(0, {"swing_deg": 4.5}), (0, {"swing_deg": 8.0}),
-                                                    (1, {"pen_x_offset_m": 0.003})])
+    default, wide, off_centre = run_jobs(TaskRef(name="turn_pen"), "turn_pen", [
+        (0, {"swing_deg": 4.5}), (0, {"swing_deg": 8.0}), (1, {"pen_x_offset_m": 0.003})], workers=2)
     return {4.5: default, 8.0: wide, "off_centre": off_centre}
 
 

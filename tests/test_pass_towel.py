@@ -16,13 +16,7 @@ def passes():
     # contact threshold and the planner; seeds 0-9 still pass 8/10).
     jobs = [(1, {}), (3, {}), (1, {"lateral_compliance": False}), (1, {"swing_deg": 0.0}),
             (1, {"receiver_lets_go": True})]
-    records = run_jobs(TaskRef(name="pass_towel"), "pass_towel", jobs, workers=2)  # in the order they finish
-
-    def job_of(record):  # the most specific job it matches (a default job matches any conditions)
-        matching = [i for i, (seed, overrides) in enumerate(jobs) if seed == record.seed
-                    and all(record.conditions.get(k) == v for k, v in overrides.items())]
-        return max(matching, key=lambda i: len(jobs[i][1]))
-    return sorted(records, key=job_of)
+    return run_jobs(TaskRef(name="pass_towel"), "pass_towel", jobs, workers=2)  # in job order
 
 
 def test_the_swing_hands_the_towel_over_with_the_arms_still(passes):

@@ -10,9 +10,7 @@ from app.trials.registry import TaskRef
 @pytest.fixture(scope="module")
 def records():
     jobs = [(1, {}), (2, {}), (1, {"block_width_m": 0.25}), (1, {"block_mass_kg": 2.0})]
-    found = run_jobs(TaskRef(name="pick_place"), "pick_place", jobs, workers=2, signals=True)
-    by_job = {(r.seed, r.conditions["block_width_m"], r.conditions["block_mass_kg"]): r for r in found}
-    return [by_job[(seed, o.get("block_width_m", 0.04), o.get("block_mass_kg", 0.10))] for seed, o in jobs]
+    return run_jobs(TaskRef(name="pick_place"), "pick_place", jobs, workers=2, signals=True)   # in job order
 
 
 def test_block_is_carried_and_put_down_on_target_on_two_seeds(records):

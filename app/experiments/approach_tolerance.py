@@ -14,7 +14,8 @@ import argparse
 
 import numpy as np
 
-from app.experiments.common import add_pool_arguments, count, new_figure, pool_options
+from app.cli_args import positive_int
+from app.experiments.common import add_pool_arguments, new_figure, pool_options
 from app.trials.batch import run_jobs
 from app.trials.registry import TaskRef
 
@@ -39,7 +40,7 @@ def _numbers(text: str) -> tuple[float, ...]:
 def add_arguments(parser) -> None:
     parser.add_argument("--angles", type=_numbers, default=ANGLES, help="approach angles, deg (0-60)")
     parser.add_argument("--errors", type=_numbers, default=ERRORS, help="vertical errors, mm (-60 to 15)")
-    parser.add_argument("--seeds", type=count, default=2, help="seeds per cell")
+    parser.add_argument("--seeds", type=positive_int, default=2, help="seeds per cell")
     add_pool_arguments(parser)
     parser.add_argument("--compliance", choices=("both", "on", "off"), default="both",
                         help="run with lateral compliance on, off, or both (default)")

@@ -1,10 +1,9 @@
 """Shared pieces of the experiments: the test stand, settling, fits, trial-pool options."""
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
+from app.cli_args import positive_int
 from app.scene import FLANGE_DOWN
 from app.spatial import Pose
 
@@ -28,17 +27,10 @@ def new_figure(rows: int = 1, cols: int = 1, size=(6.4, 4.0)):
     return fig, axes
 
 
-def count(text: str) -> int:
-    """argparse type: a whole number >= 1."""
-    if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
-    return int(text)
-
-
 def add_pool_arguments(parser) -> None:
     """--workers, --backend, --address for experiments that run trial pools (app/trials/batch.py)."""
     from app.trials.batch import BACKENDS
-    parser.add_argument("--workers", type=count, default=None,
+    parser.add_argument("--workers", type=positive_int, default=None,
                         help="concurrent trials (default: the CPU count, or the Ray cluster's CPUs)")
     parser.add_argument("--backend", choices=BACKENDS, default="local", help="local processes (default) or Ray")
     parser.add_argument("--address", metavar="HOST:PORT",

@@ -20,7 +20,7 @@ import numpy as np
 from app.experiments.common import STAND_POSE, new_figure
 from app.gripper.modes import Pressures
 from app.gripper.stand import mount_on_stands
-from app.sim.world import World, WorldConfig
+from app.sim.world import World
 from app.spatial import Pose
 
 DESCRIPTION = "Fig. 8: pressure tracking of square waves, shortened until a wave is missed"
@@ -73,6 +73,7 @@ def run(args=None) -> dict:
         for k, interval in enumerate(intervals()):
             if k >= PAPER_WAVES and not waves[-1]["reached"]:
                 break   # this group's limit is found
+            start_s = world.sim_time
             reached = []
             for high in (True, False):
                 for i, g in enumerate(grippers):
@@ -90,7 +91,8 @@ def run(args=None) -> dict:
                     trace["measured"].append(float(board.measured_kpa[c]))
                 relevant = best[:, 0] if group == 1 else best[:, 1]
                 reached.append(bool(np.all(relevant < TOLERANCE_KPA)))
-            waves.append({"interval_s": interval, "frequency_hz": 1.0 / interval, "reached": all(reached)})
+            waves.append({"interval_s": interval, "frequency_hz": 1.0 / interval, "reached": all(reached),
+                          "start_s": start_s})
         groups[str(group)] = {"waves": waves, "trace": trace}
     world.close()
     first_miss = min(next((k for k, w in enumerate(g["waves"]) if not w["reached"]), len(g["waves"]))
@@ -118,21 +120,11 @@ def report(result: dict) -> str:
     return "\n".join(lines)
 
 
-def _wave_starts(t0: float, dt: float) -> list[float]:
-    """Start time of each wave of the schedule (each half wave is a whole number of steps)."""
-    starts, t = [], t0
-    for interval in intervals():
-        starts.append(t)
-        t += 2 * max(1, round(interval / 2 / dt)) * dt
-    return starts
-
-
 def plot(result: dict, path: str) -> None:
     fig, axes = new_figure(3, 1, (11, 7.5))
-    dt = WorldConfig().physics_dt
     for ax, (group, data) in zip(axes[:, 0], result["groups"].items()):
         tr = data["trace"]
-        starts = _wave_starts(tr["t"][0] - dt, dt)
+        starts = [w["start_s"] for w in data["waves"]]
         ax.plot(tr["t"], tr["reference"], "k--", lw=0.8, label="reference")
         ax.plot(tr["t"], tr["measured"], lw=0.8, label="measured")
         for k, wave in enumerate(data["waves"]):   # waves not tracked within the tolerance

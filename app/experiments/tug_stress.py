@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.experiments.common import add_pool_arguments, count, new_figure, pool_options
+from app.cli_args import positive_int
+from app.experiments.common import add_pool_arguments, new_figure, pool_options
 from app.trials.batch import run_jobs
 from app.trials.registry import TaskRef
 
@@ -16,7 +17,7 @@ SETTINGS = ("both", "puller_only", "receiver_only", "none")
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--seeds", type=count, default=1, help="trials per setting (rod placement varies)")
+    parser.add_argument("--seeds", type=positive_int, default=1, help="trials per setting (rod placement varies)")
     add_pool_arguments(parser)
 
 

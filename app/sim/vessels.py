@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pybullet as p
@@ -47,7 +48,7 @@ class CupSpec(PropSpec):
     def rest_height_m(self) -> float:
         return 0.0
 
-    @property
+    @cached_property   # the pour's tilt signal reads the cup's axis every control period
     def com_height_m(self) -> float:
         """Centre of mass above the outside bottom."""
         parts = _cup_parts(self)
@@ -102,7 +103,7 @@ def cup_axis(cid: int, cup) -> tuple[np.ndarray, np.ndarray]:
 
 def cup_tilt_deg(cid: int, cup) -> float:
     """Angle of the cup's axis from the vertical."""
-    _, axis = cup_axis(cid, cup)
+    axis = quat_to_matrix(p.getBasePositionAndOrientation(cup.body, physicsClientId=cid)[1])[:, 2]
     return math.degrees(math.acos(float(np.clip(axis[2], -1.0, 1.0))))
 
 

@@ -86,39 +86,40 @@ def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers
              wall_limit_s: float = 600.0, on_record=None, progress: bool = False, signals: bool = False,
              backend: str = "local", address: str | None = None) -> list[TrialRecord]:
     """Run trials (seed, condition overrides) on a pool, one fresh worker process per
-    trial; `on_record(record)` sees each record as soon as it is finished (records
-    come back in that order). `signals`: records keep the trials' recorded signals."""
+    trial; `on_record(record)` sees each record as soon as it is finished. Returns the
+    records in job order. `signals`: records keep the trials' recorded signals."""
     pool = make_pool(backend, workers, address)
-    todo = deque(jobs)
-    running: dict = {}  # pool handle -> (seed, start time)
-    finished: list[TrialRecord] = []
+    todo = deque(enumerate(jobs))
+    running: dict = {}  # pool handle -> (job index, seed, start time)
+    finished: dict[int, TrialRecord] = {}
     bar = tqdm(total=len(todo), desc=task_name, unit="trial", disable=True if not progress else None,
                file=sys.stderr)
 
-    def keep(record: TrialRecord) -> None:
+    def keep(index: int, record: TrialRecord) -> None:
         if on_record is not None:
             on_record(record)
-        finished.append(record)
+        finished[index] = record
         bar.update(1)
 
     try:
         while todo or running:
             while todo and len(running) < pool.capacity:
-                seed, overrides = todo.popleft()
-                running[pool.submit(ref, seed, overrides, signals)] = (seed, time.monotonic())
+                index, (seed, overrides) = todo.popleft()
+                running[pool.submit(ref, seed, overrides, signals)] = (index, seed, time.monotonic())
             for handle in pool.ready(list(running), 1.0):
-                seed, _ = running.pop(handle)
-                keep(pool.result(handle, task_name, seed))
+                index, seed, _ = running.pop(handle)
+                keep(index, pool.result(handle, task_name, seed))
             now = time.monotonic()
-            for handle, (seed, start) in list(running.items()):
+            for handle, (index, seed, start) in list(running.items()):
                 if now - start > wall_limit_s:
                     pool.cancel(handle)
                     del running[handle]
-                    keep(TrialRecord(task_name, seed, "error", False, wall_time_s=now - start,
-                                     error=f"trial exceeded the wall-time limit of {wall_limit_s:g} s and was killed"))
+                    keep(index, TrialRecord(task_name, seed, "error", False, wall_time_s=now - start,
+                                            error=f"trial exceeded the wall-time limit of {wall_limit_s:g} s "
+                                                  f"and was killed"))
     finally:
         for handle in running:
             pool.cancel(handle)
         pool.close()
         bar.close()
-    return finished
+    return [finished[i] for i in sorted(finished)]
