@@ -9,7 +9,7 @@ from app.cli_args import Parser, UsageError, positive_int, seed
 
 def _parser() -> Parser:
     p = Parser(prog="run.py bench", description="Benchmarks that print numbers (each has --help).")
-    sub = p.add_subparsers(dest="what", required=True, parser_class=Parser, metavar="{sim,gripper,planning,trial,batch}")
+    sub = p.add_subparsers(dest="what", required=True, parser_class=Parser, metavar="{sim,gripper,planning,trial,batch,cloth_contact}")
 
     def bench(name: str, text: str) -> Parser:
         b = sub.add_parser(name, help=text, description=text)
@@ -43,6 +43,8 @@ def _parser() -> Parser:
     b.add_argument("--backend", choices=["local", "ray", "both"], default="both", help="which backends")
     b.add_argument("--trials", type=positive_int, default=8, help="trials per backend")
     b.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="concurrent trials")
+    b = bench("cloth_contact", "does PyBullet hold one cloth layer on another? two stacked sheets, the upper one "
+                               "shifted sideways by 0-14 mm; their separation after 2 s")
     return p
 
 
@@ -81,6 +83,9 @@ def bench_main(argv: list[str]) -> int:
             result = run_batch_bench(args.task, args.trials, backends, args.workers)
         except BatchSetupError as e:
             raise UsageError(str(e)) from None
+    elif args.what == "cloth_contact":
+        from app.bench.cloth_contact_bench import format_report, run_cloth_contact_bench
+        result = run_cloth_contact_bench()
     elif args.what == "gripper":
         from app.bench.gripper_bench import format_report, run_gripper_bench
         result = run_gripper_bench(repeats=args.repeats)

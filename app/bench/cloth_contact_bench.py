@@ -1,0 +1,84 @@
+"""`run.py bench cloth_contact`: does PyBullet's cloth hold one cloth layer on another?
+
+The fold task (issue 11) needs the folded layer to rest on the layer under it. This
+probe isolates that contact from everything else: two flat 8 x 8 sheets (20 cm,
+28.6 mm between nodes, the towel's material and margin), the lower one on a table,
+the upper one 6.5 mm above it and shifted sideways by an offset; both are released
+and the layers' separation is read after two seconds. Aligned (offset 0) the upper
+sheet rests about two collision margins up; shifted so that its nodes lie over the
+middles of the lower sheet's triangles it falls through onto the table. A folded
+towel's layers are never aligned (the crease takes up length), so they sink into each
+other: that is why the fold judge fails real folds. Re-run after a PyBullet upgrade.
+"""
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from app.sim.towel import grid_triangles
+
+NODES, SIZE_M, HZ = 8, 0.20, 480
+MARGIN_M = 0.003                 # the folding towel's collision margin
+NODE_MASS_KG = 0.0006            # the towel's 60 g over 100 nodes
+START_GAP_M = 0.0065             # a little over two margins: starts just out of contact
+SUPPORTED_M = 0.004              # the upper sheet counts as held if its mean stays this far above
+
+
+def _sheet_obj(path: Path, z: float, offset: float) -> None:
+    xs = np.linspace(-SIZE_M / 2, SIZE_M / 2, NODES)
+    lines = [f"v {x + offset:.6f} {y + offset:.6f} {z:.6f}" for y in xs for x in xs]
+    lines += ["f " + " ".join(str(i + 1) for i in face) for face in grid_triangles(NODES)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _heights(cid: int, body: int) -> np.ndarray:
+    _, nodes = p.getMeshData(body, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=cid)
+    return np.asarray(nodes)[:, 2]
+
+
+def probe(offset_m: float, seconds: float = 2.0) -> dict:
+    cid = p.connect(p.DIRECT)
+    try:
+        p.resetSimulation(p.RESET_USE_DEFORMABLE_WORLD, physicsClientId=cid)
+        p.setGravity(0, 0, -9.81, physicsClientId=cid)
+        p.setTimeStep(1 / HZ, physicsClientId=cid)
+        box = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.4, 0.4, 0.02], physicsClientId=cid)
+        table = p.createMultiBody(0, box, -1, [0, 0, -0.02], physicsClientId=cid)
+        p.changeDynamics(table, -1, lateralFriction=1.0, physicsClientId=cid)
+        sheets = []
+        with tempfile.TemporaryDirectory() as tmp:
+            for name, z, offset in (("lower", MARGIN_M, 0.0), ("upper", MARGIN_M + START_GAP_M, offset_m)):
+                path = Path(tmp) / f"{name}.obj"
+                _sheet_obj(path, z, offset)
+                sheets.append(p.loadSoftBody(
+                    str(path), basePosition=[0, 0, 0], scale=1, mass=NODE_MASS_KG * NODES * NODES,
+                    useNeoHookean=0, useBendingSprings=1, useMassSpring=1, springElasticStiffness=40,
+                    springDampingStiffness=0.1, springDampingAllDirections=0, useSelfCollision=1,
+                    frictionCoeff=0.5, useFaceContact=1, collisionMargin=MARGIN_M, physicsClientId=cid))
+        for _ in range(int(seconds * HZ)):
+            p.stepSimulation(physicsClientId=cid)
+        lower, upper = (_heights(cid, body) for body in sheets)
+    finally:
+        p.disconnect(cid)
+    separation = float(upper.mean() - lower.mean())
+    return {"offset_mm": round(offset_m * 1000, 1), "separation_mm": round(separation * 1000, 2),
+            "lowest_upper_node_mm": round(float(upper.min()) * 1000, 2), "held": separation >= SUPPORTED_M}
+
+
+def run_cloth_contact_bench(offsets_mm: tuple[float, ...] = (0, 3, 6, 9, 14)) -> dict:
+    cell_mm = SIZE_M / (NODES - 1) * 1000
+    return {"node_spacing_mm": round(cell_mm, 1), "margin_mm": MARGIN_M * 1000,
+            "probes": [probe(offset / 1000) for offset in offsets_mm]}
+
+
+def format_report(result: dict) -> str:
+    lines = [f"Cloth on cloth, two 8 x 8 sheets {result['node_spacing_mm']} mm between nodes, margin "
+             f"{result['margin_mm']} mm; the upper sheet shifted sideways (along x and y) by the offset:",
+             f"{'offset mm':>10} {'separation mm':>14} {'lowest upper node mm':>21}  held"]
+    for r in result["probes"]:
+        lines.append(f"{r['offset_mm']:>10} {r['separation_mm']:>14} {r['lowest_upper_node_mm']:>21}  "
+                     f"{'yes' if r['held'] else 'no (fell through)'}")
+    return "\n".join(lines)
