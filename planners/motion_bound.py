@@ -26,7 +26,8 @@ import pinocchio as pin
 MESH_PAD_M = 0.001
 
 
-def _vertices(geometry) -> np.ndarray:
+def vertices(geometry) -> np.ndarray:
+    """A box's corners or a convex shape's points, in the shape's own frame."""
     if isinstance(geometry, coal.Box):
         h = np.asarray(geometry.halfSide)
         return np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
@@ -60,7 +61,7 @@ def lever_arms(model: pin.Model, geometry: pin.GeometryModel, joint_ids: list[in
             chain = chains[g.parentJoint]
             if i not in chain:
                 continue  # joint i does not carry it
-            points = (g.placement.rotation @ _vertices(g.geometry).T).T + g.placement.translation
+            points = (g.placement.rotation @ vertices(g.geometry).T).T + g.placement.translation
             below = chain[chain.index(i) + 1:]
             if not below:
                 r = max(_across(v, axis) for v in points)

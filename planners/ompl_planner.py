@@ -11,6 +11,11 @@ levers, by 1 m each (a bound too: no lever reaches 1 m). At 2 mm no real contact
 hide between samples that keep 2 mm of clearance. (The largest single joint change
 is not enough: six joints turning 2 mrad together can move a fingertip several
 millimetres.)
+With the fast checker the samples can lie farther apart: `FastChecker.safe_step`
+proves how far the whole robot stays clear by the margin from a sample (distance
+bounds per pair of geometries, shrunk by the lever arms of the joints between
+them), and the next exact sample goes there; where that proves less than
+BOUND_WORTH fixed steps, the fixed spacing is used for a while.
 Known gap: the margin is read from `CollisionWorld.colliding_pairs`, i.e. contact
 points, which for box-box pairs miss near contact (nothing within 3 mm at a true
 0.9 mm). Paths stay clear (true clearance >= 0.2 mm over 45 test plans, by the exact
@@ -59,6 +64,10 @@ class PlannerSettings:
     simplify_steps: int = 100        # shortcut attempts per simplification pass
     try_direct: bool = True          # a straight edge that checks clear needs no planner
     checker: str = "fast"            # the search's checker when one is given: fast | exact (see plan_joint_path)
+    certified_steps: bool = True     # space the exact re-check by the checker's clearance bounds (edge_valid)
+
+
+BOUND_WORTH = 8   # a clearance bound costs about as much as this many exact checks (measured: ~300 vs ~25 us)
 
 
 def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
@@ -66,19 +75,44 @@ def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def edge_valid(world: CollisionWorld, robots, a, b, step_rad, allowed=frozenset(), margin_m=None,
-               levers=None) -> bool:
+               levers=None, bounds=None) -> bool:
     """Checks every `step_rad` x 1 m of point travel (see the module docstring): `levers`
     (m per rad, one per joint; default 1 m) weight the joint changes, summed over both
-    arms when both move, since two arms can close on each other twice as fast."""
+    arms when both move, since two arms can close on each other twice as fast.
+    With `bounds` (a usable FastChecker) the samples may lie farther apart: from each
+    sample the next one is as far as its clearance bounds prove the whole way clear by
+    the margin (`FastChecker.safe_step`), never closer than the fixed spacing. Each
+    sample is still checked in the exact world."""
     weights = 1.0 if levers is None else np.asarray(levers)
-    n = max(1, int(np.ceil(np.sum(weights * np.abs(b - a)) / step_rad)))
-    return all(world.is_valid(split(robots, a + (b - a) * (k / n)), allowed, margin_m) for k in range(1, n + 1))
+    travel = float(np.sum(weights * np.abs(b - a)))
+    if bounds is None or not bounds.usable:
+        n = max(1, int(np.ceil(travel / step_rad)))
+        return all(world.is_valid(split(robots, a + (b - a) * (k / n)), allowed, margin_m) for k in range(1, n + 1))
+    fixed = step_rad / travel if travel > 0 else 1.0
+    margin = world.margin_m if margin_m is None else margin_m
+    t, skip, backoff = 0.0, 0, 1
+    while t < 1.0:
+        step = fixed
+        if skip:
+            skip -= 1
+        else:
+            proven = bounds.safe_step(robots, a + (b - a) * t, b - a, allowed, clear_m=margin, wanted=1.0 - t)
+            step = max(fixed, proven)
+            if proven >= BOUND_WORTH * fixed:
+                backoff = 1
+            else:  # too close for a bound to pay: fixed samples for a while, longer each time
+                skip, backoff = backoff, 2 * backoff
+        t = min(1.0, t + step)
+        if not world.is_valid(split(robots, a + (b - a) * t), allowed, margin_m):
+            return False
+    return True
 
 
 def path_valid(world: CollisionWorld, robots, path, step_rad, allowed=frozenset(), margin_m=None,
-               levers=None) -> bool:
+               levers=None, bounds=None) -> bool:
     return world.is_valid(split(robots, path[0]), allowed, margin_m) and all(
-        edge_valid(world, robots, a, b, step_rad, allowed, margin_m, levers) for a, b in zip(path[:-1], path[1:]))
+        edge_valid(world, robots, a, b, step_rad, allowed, margin_m, levers, bounds)
+        for a, b in zip(path[:-1], path[1:]))
 
 
 def describe_collision(world: CollisionWorld) -> str:
@@ -102,6 +136,8 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
     Its lever arms space the exact dense checks (module docstring)."""
     t0 = time.perf_counter()
     levers = None if checker is None else np.concatenate([checker.lever_arms(r) for r in robots])
+    if checker is not None:
+        checker.copy_still_robots(robots)
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
     if not world.is_valid(split(robots, start), allowed):
@@ -110,8 +146,9 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
     if not world.is_valid(split(robots, goal), allowed):
         return PlanResult("goal_in_collision", message=f"goal in collision: {describe_collision(world)}",
                           plan_time_s=time.perf_counter() - t0)
+    certifier = checker if checker is not None and settings.certified_steps else None
     if settings.try_direct and edge_valid(world, robots, start, goal, settings.dense_step_rad, allowed,
-                                          levers=levers):
+                                          levers=levers, bounds=certifier):
         return PlanResult("success", np.array([start, goal]), plan_time_s=time.perf_counter() - t0, attempts=0)
     if settings.planner not in PLANNERS:
         raise ValueError(f"unknown planner '{settings.planner}' (available: {', '.join(PLANNERS)})")
@@ -168,5 +205,5 @@ def plan_joint_path(world: CollisionWorld, robots: list[str], start, goal, lower
         simplifier.reduceVertices(solution, steps // 2, steps // 10)
         simplifier.collapseCloseVertices(solution)
         path = np.array([[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())])
-        if path_valid(world, robots, path, settings.dense_step_rad, allowed, levers=levers):
+        if path_valid(world, robots, path, settings.dense_step_rad, allowed, levers=levers, bounds=certifier):
             return PlanResult("success", path, plan_time_s=time.perf_counter() - t0, attempts=attempts)
