@@ -291,7 +291,6 @@ class FastChecker:
         self._activate(frozenset(configuration), allowed)
         return not pin.computeCollisions(self.model, self.data, self.broadphase, self.q, True)
 
-
     # --- clearance bounds -------------------------------------------------------------
     def _weights(self, robots: tuple[str, ...]) -> np.ndarray:
         """(pairs, 6 x robots): for each pair, the lever arm of each planned joint that moves

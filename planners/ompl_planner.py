@@ -59,7 +59,10 @@ class PlanResult:
 class PlannerSettings:
     planner: str = "RRTConnect"
     time_budget_s: float = 2.0
-    edge_step_rad: float = 0.02      # OMPL's validity checking resolution along edges
+    # OMPL's validity checking resolution along edges (the search only: returned paths are
+    # re-checked exactly). 0.04 rad, measured on bench planning against 0.02: single arm 13.7 -> 8.9 ms,
+    # dual 22.4 -> 15.2 ms, cluttered 55 -> 39 ms with median path length 1.38 -> 1.57 rad, all solved.
+    edge_step_rad: float = 0.04
     dense_step_rad: float = 0.002    # the final re-check (see the module docstring)
     simplify_steps: int = 100        # shortcut attempts per simplification pass
     try_direct: bool = True          # a straight edge that checks clear needs no planner
@@ -67,7 +70,9 @@ class PlannerSettings:
     certified_steps: bool = True     # space the exact re-check by the checker's clearance bounds (edge_valid)
 
 
-BOUND_WORTH = 8   # a clearance bound costs about as much as this many exact checks (measured: ~300 vs ~25 us)
+# A clearance bound costs about three exact checks (safe_step ~3x CollisionWorld.is_valid on random
+# moves, measured); one that proves less than this many fixed steps is not worth asking again soon.
+BOUND_WORTH = 8
 
 
 def split(robots: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
