@@ -109,8 +109,8 @@ def test_lever_arms_bound_how_far_any_collision_vertex_moves(wall_scene):
 
 
 def _closest(ps, robot, q):
-    """True (closest-point) distance from the left arm to the wall and the table, and the
-    right arm, at q: independent of both checkers."""
+    """Closest-point distance from `robot` at q to the wall, the table and the right arm:
+    independent of both checkers."""
     ps.world.set_joints(robot, q)
     others = [ps.world.obstacles["wall"], ps.world.obstacles["table"], ps.world.robots["right"].body]
     body = ps.world.robots[robot].body
@@ -225,7 +225,8 @@ def test_the_lazy_step_equals_the_step_from_every_pairs_coal_distance(wall_scene
         if np.any(fine[use] < 0.002):
             continue
         every = min(1.0, float(np.min((fine[use] - 0.002) / closing[use])))
-        assert ps.fast.safe_step(["left"], q, dq, clear_m=0.002, wanted=1.0) == pytest.approx(every, rel=1e-5)   # (GJK answers vary in the 7th digit)
+        lazy = ps.fast.safe_step(["left"], q, dq, clear_m=0.002, wanted=1.0)
+        assert lazy == pytest.approx(every, rel=1e-5)    # (GJK's answers vary in the 7th digit)
         compared += 1
     assert compared > 20
     ps.set_joints("left", scene.home["left"])
