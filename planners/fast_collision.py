@@ -36,7 +36,7 @@ import trimesh
 
 from app.spatial import quat_to_matrix
 from planners.collision import ANY_LINK, CollisionWorld
-from planners.motion_bound import lever_arms, vertices
+from planners.motion_bound import joint_chains, lever_arms, vertices
 from planners.pair_filter import never_close_pairs
 
 
@@ -300,9 +300,7 @@ class FastChecker:
         its two geometries relative to each other, 0 for the others. Turning those joints
         by dq changes the pair's distance by at most weights @ |dq| (motion_bound.py)."""
         if robots not in self._step_weights:
-            chains = {}
-            for j in range(self.model.njoints):
-                chains[j] = (chains[self.model.parents[j]] if j else []) + [j]
+            chains = joint_chains(self.model)
             columns = [(r, self._joint_id[r][j], lever) for r in robots
                        for j, lever in zip(self.world.robots[r].joints, self.lever_arms(r))]
             objs = self.geometry.geometryObjects

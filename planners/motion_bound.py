@@ -49,11 +49,17 @@ def _across(v: np.ndarray, axis: np.ndarray) -> float:
     return float(np.linalg.norm(v - np.dot(v, axis) * axis))
 
 
-def lever_arms(model: pin.Model, geometry: pin.GeometryModel, joint_ids: list[int]) -> np.ndarray:
-    """r_i (m) for each joint id in `joint_ids` (revolute joints of `model`)."""
-    chains = {}  # joint -> list of joints from the root down to it
+def joint_chains(model: pin.Model) -> dict[int, list[int]]:
+    """Joint id -> the joints from the root down to it (itself last)."""
+    chains: dict[int, list[int]] = {}
     for j in range(model.njoints):
         chains[j] = (chains[model.parents[j]] if j else []) + [j]
+    return chains
+
+
+def lever_arms(model: pin.Model, geometry: pin.GeometryModel, joint_ids: list[int]) -> np.ndarray:
+    """r_i (m) for each joint id in `joint_ids` (revolute joints of `model`)."""
+    chains = joint_chains(model)
     arms = []
     for i in joint_ids:
         axis, reach = _axis(model.joints[i]), 0.0

@@ -18,11 +18,12 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from app.sim.towel import grid_triangles
+from app.sim.towel import TowelConfig, grid_triangles
 
 NODES, SIZE_M, HZ = 8, 0.20, 480
-MARGIN_M = 0.003                 # the folding towel's collision margin
-NODE_MASS_KG = 0.0006            # the towel's 60 g over 100 nodes
+MARGIN_M = 0.003                 # the folding towel's collision margin (tasks/fold_towel.py FOLD_MARGIN_M)
+TOWEL = TowelConfig()            # the towel's material
+NODE_MASS_KG = TOWEL.mass_kg / TOWEL.nodes_per_side ** 2
 START_GAP_M = 0.0065             # a little over two margins: starts just out of contact
 SUPPORTED_M = 0.004              # the upper sheet counts as held if its mean stays this far above
 
@@ -55,9 +56,10 @@ def probe(offset_m: float, seconds: float = 2.0) -> dict:
                 _sheet_obj(path, z, offset)
                 sheets.append(p.loadSoftBody(
                     str(path), basePosition=[0, 0, 0], scale=1, mass=NODE_MASS_KG * NODES * NODES,
-                    useNeoHookean=0, useBendingSprings=1, useMassSpring=1, springElasticStiffness=40,
-                    springDampingStiffness=0.1, springDampingAllDirections=0, useSelfCollision=1,
-                    frictionCoeff=0.5, useFaceContact=1, collisionMargin=MARGIN_M, physicsClientId=cid))
+                    useNeoHookean=0, useBendingSprings=1, useMassSpring=1,
+                    springElasticStiffness=TOWEL.spring_stiffness, springDampingStiffness=TOWEL.spring_damping,
+                    springDampingAllDirections=0, useSelfCollision=1, frictionCoeff=TOWEL.friction,
+                    useFaceContact=1, collisionMargin=MARGIN_M, physicsClientId=cid))
         for _ in range(int(seconds * HZ)):
             p.stepSimulation(physicsClientId=cid)
         lower, upper = (_heights(cid, body) for body in sheets)

@@ -103,7 +103,7 @@ def cup_axis(cid: int, cup) -> tuple[np.ndarray, np.ndarray]:
 
 def cup_tilt_deg(cid: int, cup) -> float:
     """Angle of the cup's axis from the vertical."""
-    axis = quat_to_matrix(p.getBasePositionAndOrientation(cup.body, physicsClientId=cid)[1])[:, 2]
+    _, axis = cup_axis(cid, cup)   # (com_height_m is cached: no parts rebuilt per call)
     return math.degrees(math.acos(float(np.clip(axis[2], -1.0, 1.0))))
 
 
