@@ -56,6 +56,10 @@ class FoldTowel(Task):
         Condition("release_height_mm", 0.0, 0.0, 150.0, "mm",
                   doc="the fingers open this far above the towel's surface (0: on the cloth)"),
         Condition("self_collision", True, doc="towel self-collision; off: its layers sink into each other"),
+        Condition("towel_nodes", 10, 6, 26, doc="nodes per side of the towel's grid (16 with towel_stiffness=25 "
+                  "folds the shape better but still fails the layer check, README Folding; ~2.7x the wall time)"),
+        Condition("towel_stiffness", 40.0, 10.0, 80.0, doc="the towel's spring stiffness (a 16 x 16 towel at 40 "
+                  "was dragged away on seed 2)"),
         CAMERA_NOISE,
     )
     time_limit_s = 90.0
@@ -64,7 +68,8 @@ class FoldTowel(Task):
         # Folding needs self-collision and damping along the springs only; a table the
         # cloth grips (mu 0.5 against it) keeps the stationary half in place (DESIGN §4).
         towel = TowelConfig(self_collision=c["self_collision"], damping_all_directions=False,
-                            collision_margin_m=FOLD_MARGIN_M)
+                            collision_margin_m=FOLD_MARGIN_M, nodes_per_side=c["towel_nodes"],
+                            spring_stiffness=c["towel_stiffness"])
         return towel_scene_config(c, towel, table=dataclasses.replace(TableConfig(), friction=1.0))
 
     def setup(self, ctx):

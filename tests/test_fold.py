@@ -37,15 +37,15 @@ def test_the_carry_arc_rises_first_stays_within_the_fold_radius_and_ends_on_the_
     assert fold_arc(fold, lift_m=0.5, release_height_m=0.0)[:, 2].max() == pytest.approx(radius, rel=0.02)
 
 
-def _cloth(lift_m, drift_m=0.0):
-    xs = np.linspace(-SIZE / 2, SIZE / 2, N)
+def _cloth(lift_m, drift_m=0.0, n=N):
+    xs = np.linspace(-SIZE / 2, SIZE / 2, n)
     flat = np.array([[x, y, 0.003] for y in xs for x in xs])
     nodes = flat.copy()
-    moved, partners = mirror_pairs(N, "columns", "low")
-    stationary = np.setdiff1d(np.arange(N * N), moved)
+    moved, partners = mirror_pairs(n, "columns", "low")
+    stationary = np.setdiff1d(np.arange(n * n), moved)
     nodes[stationary] += [drift_m, 0.0, 0.0]
     nodes[moved] = nodes[partners] + [0.0, 0.0, lift_m]
-    return fold_metrics(nodes, flat, grid_triangles(N), N)
+    return fold_metrics(nodes, flat, grid_triangles(n), n)
 
 
 def test_the_judge_passes_a_layer_resting_on_the_other_and_fails_merged_or_dragged_halves():
@@ -53,6 +53,15 @@ def test_the_judge_passes_a_layer_resting_on_the_other_and_fails_merged_or_dragg
     assert not fold_passes(_cloth(0.0))          # merged: a perfect mirror score, no layer
     assert not fold_passes(_cloth(-0.006))       # sunk through
     assert not fold_passes(_cloth(0.006, drift_m=0.05))   # the stationary half was dragged
+
+
+def test_the_towel_grid_is_a_condition_and_the_judge_reads_a_denser_one():
+    from tasks.fold_towel import FoldTowel
+    conditions = {c.name: c.default for c in FoldTowel.conditions} | {"towel_nodes": 16, "towel_stiffness": 25.0}
+    towel = FoldTowel().scene_config(conditions).towel
+    assert (towel.nodes_per_side, towel.spring_stiffness, towel.self_collision) == (16, 25.0, True)
+    assert fold_passes(_cloth(0.006, n=16))
+    assert not fold_passes(_cloth(0.0, n=16)) and not fold_passes(_cloth(-0.006, n=16))
 
 
 @pytest.fixture(scope="module")
