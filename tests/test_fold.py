@@ -97,11 +97,14 @@ def test_letting_go_high_above_the_cloth_folds_worse(folds):
     assert high.metrics["fold1_fold_performance"] < low.metrics["fold1_fold_performance"] - 0.05
 
 
-def test_pybullet_holds_a_cloth_layer_only_where_its_nodes_lie_over_the_other_layers_nodes():
-    """Why real folds fail the judge (bench cloth_contact): stacked with their nodes aligned the
-    upper sheet rests about two margins up; shifted half a triangle it falls onto the table. If
-    this starts failing after a PyBullet upgrade, cloth contact may work now: re-measure the fold."""
+def test_pybullet_holds_a_cloth_layer_on_another_until_part_of_it_touches_the_table():
+    """Why real folds fail the judge (bench cloth_contact): a sheet lying wholly over another rests
+    about two margins up, aligned or shifted half a cell; shifted so that its edge overhangs onto
+    the table, it sinks into the lower sheet (Bullet gives no cloth-cloth impulse where both
+    sides touch a rigid body; a fold's crease always does). If this starts failing after a
+    PyBullet upgrade, cloth contact may have changed: re-measure the fold."""
     from app.bench.cloth_contact_bench import probe
-    aligned, shifted = probe(0.0), probe(0.014)
+    aligned, inside, overhanging = probe(0.0), probe(0.014, overhang=False), probe(0.014)
     assert aligned["held"] and 5.0 < aligned["separation_mm"] < 6.5
-    assert not shifted["held"] and shifted["lowest_upper_node_mm"] < 3.0
+    assert inside["held"] and 5.0 < inside["separation_mm"] < 6.5
+    assert not overhanging["held"] and overhanging["lowest_upper_node_mm"] < 3.0

@@ -1,14 +1,20 @@
 """`run.py bench cloth_contact`: does PyBullet's cloth hold one cloth layer on another?
 
 The fold task (issue 11) needs the folded layer to rest on the layer under it. This
-probe isolates that contact from everything else: two flat 8 x 8 sheets (20 cm,
-28.6 mm between nodes, the towel's material and margin), the lower one on a table,
-the upper one 6.5 mm above it and shifted sideways by an offset; both are released
-and the layers' separation is read after two seconds. Aligned (offset 0) the upper
-sheet rests about two collision margins up; shifted so that its nodes lie over the
-middles of the lower sheet's triangles it falls through onto the table. A folded
-towel's layers are never aligned (the crease takes up length), so they sink into each
-other: that is why the fold judge fails real folds. Re-run after a PyBullet upgrade.
+probe isolates that contact from everything else: two flat sheets (28.6 mm between
+nodes, the towel's material and margin), the lower one (8 x 8, 20 cm) on a table, the
+upper one 6.5 mm above it and shifted sideways (along x and y) by an offset; both are
+released and the layers' separation is read after two seconds. The upper sheet is
+either as large as the lower one, so that a shifted one overhangs its edge, or one node
+smaller (7 x 7), so that shifted by up to a cell it lies wholly over the lower one.
+Measured: aligned, or shifted but wholly over the lower sheet, the upper one rests about
+two collision margins up; shifted and overhanging, its edge falls onto the table and the
+whole sheet then sinks into the lower one. Bullet's cloth-on-cloth contact is a
+repulsion impulse that it does not apply between a node and a face that are both in
+contact with a rigid body (and PyBullet always turns on face contact with rigid
+bodies), so once part of the upper layer touches the table, its neighbours lose their
+support one after another. A folded towel's upper layer always touches the table along
+the crease: that is why the fold judge fails real folds. Re-run after a PyBullet upgrade.
 """
 from __future__ import annotations
 
@@ -28,10 +34,11 @@ START_GAP_M = 0.0065             # a little over two margins: starts just out of
 SUPPORTED_M = 0.004              # the upper sheet counts as held if its mean stays this far above
 
 
-def _sheet_obj(path: Path, z: float, offset: float) -> None:
-    xs = np.linspace(-SIZE_M / 2, SIZE_M / 2, NODES)
+def _sheet_obj(path: Path, nodes: int, z: float, offset: float) -> None:
+    """A flat square grid of `nodes` x `nodes` at the lower sheet's spacing, from its corner + offset."""
+    xs = -SIZE_M / 2 + SIZE_M / (NODES - 1) * np.arange(nodes)
     lines = [f"v {x + offset:.6f} {y + offset:.6f} {z:.6f}" for y in xs for x in xs]
-    lines += ["f " + " ".join(str(i + 1) for i in face) for face in grid_triangles(NODES)]
+    lines += ["f " + " ".join(str(i + 1) for i in face) for face in grid_triangles(nodes)]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -40,7 +47,10 @@ def _heights(cid: int, body: int) -> np.ndarray:
     return np.asarray(nodes)[:, 2]
 
 
-def probe(offset_m: float, seconds: float = 2.0) -> dict:
+def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True) -> dict:
+    """`overhang`: the upper sheet as large as the lower one (shifted, it overhangs the
+    lower one's edge); otherwise one node smaller (wholly over it for offsets up to a cell)."""
+    upper_nodes = NODES if overhang else NODES - 1
     cid = p.connect(p.DIRECT)
     try:
         p.resetSimulation(p.RESET_USE_DEFORMABLE_WORLD, physicsClientId=cid)
@@ -51,11 +61,12 @@ def probe(offset_m: float, seconds: float = 2.0) -> dict:
         p.changeDynamics(table, -1, lateralFriction=1.0, physicsClientId=cid)
         sheets = []
         with tempfile.TemporaryDirectory() as tmp:
-            for name, z, offset in (("lower", MARGIN_M, 0.0), ("upper", MARGIN_M + START_GAP_M, offset_m)):
+            for name, nodes, z, offset in (("lower", NODES, MARGIN_M, 0.0),
+                                           ("upper", upper_nodes, MARGIN_M + START_GAP_M, offset_m)):
                 path = Path(tmp) / f"{name}.obj"
-                _sheet_obj(path, z, offset)
+                _sheet_obj(path, nodes, z, offset)
                 sheets.append(p.loadSoftBody(
-                    str(path), basePosition=[0, 0, 0], scale=1, mass=NODE_MASS_KG * NODES * NODES,
+                    str(path), basePosition=[0, 0, 0], scale=1, mass=NODE_MASS_KG * nodes * nodes,
                     useNeoHookean=0, useBendingSprings=1, useMassSpring=1,
                     springElasticStiffness=TOWEL.spring_stiffness, springDampingStiffness=TOWEL.spring_damping,
                     springDampingAllDirections=0, useSelfCollision=1, frictionCoeff=TOWEL.friction,
@@ -66,21 +77,22 @@ def probe(offset_m: float, seconds: float = 2.0) -> dict:
     finally:
         p.disconnect(cid)
     separation = float(upper.mean() - lower.mean())
-    return {"offset_mm": round(offset_m * 1000, 1), "separation_mm": round(separation * 1000, 2),
+    return {"offset_mm": round(offset_m * 1000, 1), "overhang": overhang, "separation_mm": round(separation * 1000, 2),
             "lowest_upper_node_mm": round(float(upper.min()) * 1000, 2), "held": separation >= SUPPORTED_M}
 
 
 def run_cloth_contact_bench(offsets_mm: tuple[float, ...] = (0, 3, 6, 9, 14)) -> dict:
     cell_mm = SIZE_M / (NODES - 1) * 1000
     return {"node_spacing_mm": round(cell_mm, 1), "margin_mm": MARGIN_M * 1000,
-            "probes": [probe(offset / 1000) for offset in offsets_mm]}
+            "probes": [probe(offset / 1000, overhang=overhang) for overhang in (True, False) for offset in offsets_mm]}
 
 
 def format_report(result: dict) -> str:
-    lines = [f"Cloth on cloth, two 8 x 8 sheets {result['node_spacing_mm']} mm between nodes, margin "
-             f"{result['margin_mm']} mm; the upper sheet shifted sideways (along x and y) by the offset:",
-             f"{'offset mm':>10} {'separation mm':>14} {'lowest upper node mm':>21}  held"]
+    lines = [f"Cloth on cloth, sheets {result['node_spacing_mm']} mm between nodes, margin {result['margin_mm']} mm, "
+             "the lower one 8 x 8; the upper one (8 x 8: overhangs when shifted; 7 x 7: lies wholly over the "
+             "lower one) shifted sideways (along x and y) by the offset:",
+             f"{'upper':>6} {'offset mm':>10} {'separation mm':>14} {'lowest upper node mm':>21}  held"]
     for r in result["probes"]:
-        lines.append(f"{r['offset_mm']:>10} {r['separation_mm']:>14} {r['lowest_upper_node_mm']:>21}  "
-                     f"{'yes' if r['held'] else 'no (fell through)'}")
+        lines.append(f"{'8 x 8' if r['overhang'] else '7 x 7':>6} {r['offset_mm']:>10} {r['separation_mm']:>14} "
+                     f"{r['lowest_upper_node_mm']:>21}  {'yes' if r['held'] else 'no (fell through)'}")
     return "\n".join(lines)

@@ -44,7 +44,8 @@ def _parser() -> Parser:
     b.add_argument("--trials", type=positive_int, default=8, help="trials per backend")
     b.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="concurrent trials")
     b = bench("cloth_contact", "does PyBullet hold one cloth layer on another? two stacked sheets, the upper one "
-                               "shifted sideways by 0-14 mm; their separation after 2 s")
+                               "shifted sideways by 0-14 mm, overhanging the lower one's edge or wholly over it; "
+                               "their separation after 2 s")
     return p
 
 
