@@ -24,11 +24,12 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from app.sim.towel import TowelConfig, grid_triangles
+from app.sim.towel import TowelConfig, cloth_material, grid_triangles
 
 NODES, SIZE_M, HZ = 8, 0.20, 480
-MARGIN_M = 0.003                 # the folding towel's collision margin (tasks/fold_towel.py FOLD_MARGIN_M)
-TOWEL = TowelConfig()            # the towel's material
+# The folding towel's cloth (tasks/fold_towel.py: self-collision, damping along the springs, 3 mm margin).
+TOWEL = TowelConfig(self_collision=True, damping_all_directions=False, collision_margin_m=0.003)
+MARGIN_M = TOWEL.collision_margin_m
 NODE_MASS_KG = TOWEL.mass_kg / TOWEL.nodes_per_side ** 2
 START_GAP_M = 0.0065             # a little over two margins: starts just out of contact
 SUPPORTED_M = 0.004              # the upper sheet counts as held if its mean stays this far above
@@ -65,12 +66,9 @@ def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True) -> dict:
                                            ("upper", upper_nodes, MARGIN_M + START_GAP_M, offset_m)):
                 path = Path(tmp) / f"{name}.obj"
                 _sheet_obj(path, nodes, z, offset)
-                sheets.append(p.loadSoftBody(
-                    str(path), basePosition=[0, 0, 0], scale=1, mass=NODE_MASS_KG * nodes * nodes,
-                    useNeoHookean=0, useBendingSprings=1, useMassSpring=1,
-                    springElasticStiffness=TOWEL.spring_stiffness, springDampingStiffness=TOWEL.spring_damping,
-                    springDampingAllDirections=0, useSelfCollision=1, frictionCoeff=TOWEL.friction,
-                    useFaceContact=1, collisionMargin=MARGIN_M, physicsClientId=cid))
+                sheets.append(p.loadSoftBody(str(path), basePosition=[0, 0, 0], scale=1,
+                                             mass=NODE_MASS_KG * nodes * nodes, physicsClientId=cid,
+                                             **cloth_material(TOWEL)))
         for _ in range(int(seconds * HZ)):
             p.stepSimulation(physicsClientId=cid)
         lower, upper = (_heights(cid, body) for body in sheets)

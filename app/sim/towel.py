@@ -84,6 +84,17 @@ def weave_texture_path(squares: int = 12, pixels: int = 16) -> str:
     return str(path)
 
 
+def cloth_material(config: TowelConfig) -> dict:
+    """`p.loadSoftBody` keyword arguments for the towel's cloth (mass-spring, no FEM),
+    for any mesh: the towel here, test sheets in `bench cloth_contact`. (PyBullet's
+    deformable world ignores `useFaceContact`: face contact with rigid bodies is always on.)"""
+    c = config
+    return dict(useNeoHookean=0, useBendingSprings=1, useMassSpring=1, springElasticStiffness=c.spring_stiffness,
+                springDampingStiffness=c.spring_damping, springDampingAllDirections=int(c.damping_all_directions),
+                useSelfCollision=int(c.self_collision), frictionCoeff=c.friction, useFaceContact=1,
+                collisionMargin=c.collision_margin_m)
+
+
 class Towel:
     def __init__(self, cid: int, config: TowelConfig, table_top_z: float):
         self.cid, self.config = cid, config
@@ -91,11 +102,7 @@ class Towel:
         orientation = p.getQuaternionFromEuler([0, c.pitch_rad, c.yaw_rad])
         self.body = p.loadSoftBody(
             grid_mesh_path(c), basePosition=[c.centre_xy[0], c.centre_xy[1], table_top_z + c.drop_height_m],
-            baseOrientation=orientation, scale=1.0, mass=c.mass_kg, useNeoHookean=0, useBendingSprings=1,
-            useMassSpring=1, springElasticStiffness=c.spring_stiffness, springDampingStiffness=c.spring_damping,
-            springDampingAllDirections=int(c.damping_all_directions), useSelfCollision=int(c.self_collision),
-            frictionCoeff=c.friction, useFaceContact=1,
-            collisionMargin=c.collision_margin_m, physicsClientId=cid)
+            baseOrientation=orientation, scale=1.0, mass=c.mass_kg, physicsClientId=cid, **cloth_material(c))
         p.changeVisualShape(self.body, -1, rgbaColor=list(c.rgba), flags=p.VISUAL_SHAPE_DOUBLE_SIDED,
                             physicsClientId=cid)
         self._weave = None
