@@ -180,7 +180,22 @@ def test_one_gripper_letting_go_leaves_the_other_holding(rig):
     assert not set(r.pinch.held_nodes["g0"]) & set(r.pinch.held_nodes["g1"])
     r.unclip()
     r.world.run_for(0.5)
-    r.command(Open(), ["g0"])
+    # Let go the pinch made first: its release once dropped one of the other's anchors.
+    first, other = sorted(("g0", "g1"), key=lambda name: r.pinch.pinches[name].formed_at_s)
+    kept = r.pinch.pinches[other]
+    assert len(kept.nodes) == 2
+    before = nodes_in_patch_frame(r, kept)
+    r.command(Open(), [first])
     r.world.run_for(1.0)
-    assert r.pinch.pinches["g0"] is None
-    assert r.pinch.holding("g1") and r.top_drop_m() < 0.05
+    assert r.pinch.pinches[first] is None
+    assert r.pinch.holding(other) and r.top_drop_m() < 0.05
+    # every node the other anchored is still where its anchor holds it on the patch
+    assert np.abs(nodes_in_patch_frame(r, kept) - before).max() < 0.001
+
+
+def nodes_in_patch_frame(r, pinch) -> np.ndarray:
+    cid = r.world.cid
+    position, orientation = p.getBasePositionAndOrientation(pinch.patch, physicsClientId=cid)
+    inv_pos, inv_orn = p.invertTransform(position, orientation)
+    nodes = r.towel.node_positions()[pinch.nodes]
+    return np.array([p.multiplyTransforms(inv_pos, inv_orn, x.tolist(), [0, 0, 0, 1])[0] for x in nodes])

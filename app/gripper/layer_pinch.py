@@ -32,6 +32,14 @@ and the physics engine supplies the forces:
 4. Per gripper. A gripper anchors only nodes no other gripper holds: PyBullet's
    removeConstraint on an anchor drops every anchor on that node, so a release never
    disturbs another gripper's hold.
+5. A release removes the anchors, then the patch and spacer bodies, which takes their
+   constraints with them. It never calls removeConstraint on the hold or the weld:
+   PyBullet 3.2.7 (`processRemoveUserConstraintCommand`) reads the removed entry
+   through a pointer after `btHashMap::remove` has moved the map's last entry into its
+   slot, and when that entry is a soft-body anchor it drops that anchor too. Anchor
+   entries are never removed from the map, so releasing the pinch made first dropped
+   one of the other pinch's two nodes (`pass_towel`: the giver lost node 25 when the
+   receiver let go, and held the towel by one node, free to turn).
 
 Why two bodies and a capped constraint, not one carrier between the pads held by
 contact friction (tried first, measured on a hanging towel): the contact-held
@@ -198,9 +206,7 @@ class LayerPinch:
         cid = self.world.cid
         for anchor in pinch.anchors:  # anchors first: removing the body first crashes Bullet
             p.removeConstraint(anchor, physicsClientId=cid)
-        for constraint in (pinch.hold, pinch.weld):
-            p.removeConstraint(constraint, physicsClientId=cid)
-        for body in (pinch.patch, pinch.spacer):
+        for body in (pinch.patch, pinch.spacer):  # with their hold and weld (docstring, 5.)
             p.removeBody(body, physicsClientId=cid)
         self.pinches[name] = None
 
