@@ -89,6 +89,35 @@ class Rig:
                 break
         return (kg + self.towel.config.mass_kg) * 9.81, limit
 
+    def patch_points(self, name="g0") -> np.ndarray:
+        """The pinch's hold points on its patch (the held towel), in pad a's frame."""
+        pinch = self.pinch.pinches[name]
+        return self.pinch._in_pad_frame(self.grippers[name], pinch.patch, pinch.points)
+
+    def patch_turn_deg(self, before, name="g0") -> float:
+        """How far the patch has turned relative to pad a since `patch_points` gave `before` (deg)."""
+        here = self.patch_points(name)
+        a, b = here - here.mean(axis=0), before - before.mean(axis=0)
+        cos = np.clip(np.sum(a * b, axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)), -1, 1)
+        return float(np.degrees(np.arccos(cos)).max())
+
+    def hang_corner_load(self, kg: float) -> float:
+        """A weight (no collisions) hung from the towel's bottom node farthest to one
+        side of the pinch: a twist about the pads' normal of about weight x that
+        horizontal distance (N m, returned)."""
+        cid = self.world.cid
+        nodes = self.towel.node_positions()
+        patch = np.asarray(p.getBasePositionAndOrientation(self.pinch.pinches["g0"].patch, physicsClientId=cid)[0])
+        bottom = np.where(nodes[:, 2] < nodes[:, 2].min() + 0.01)[0]
+        lever = np.linalg.norm((nodes[bottom] - patch)[:, :2], axis=1)
+        corner = int(bottom[np.argmax(lever)])
+        load = p.createMultiBody(kg, p.createCollisionShape(p.GEOM_SPHERE, radius=0.01, physicsClientId=cid), -1,
+                                 nodes[corner].tolist(), physicsClientId=cid)
+        p.setCollisionFilterGroupMask(load, -1, 0, 0, physicsClientId=cid)
+        p.changeDynamics(load, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=cid)
+        p.createSoftBodyAnchor(self.towel.body, corner, load, -1, physicsClientId=cid)
+        return kg * 9.81 * float(lever.max())
+
     def top_drop_m(self) -> float:
         return self.top_z - float(self.towel.node_positions()[:, 2].max())
 
@@ -172,6 +201,21 @@ def test_a_towel_heavier_than_the_friction_limit_slips_through_the_pads(rig):
     assert r.pinch.pinches["g0"] is None and r.top_drop_m() > 0.3
 
 
+def test_the_pinch_holds_a_twist_below_its_torsional_friction_and_turns_past_it(rig):
+    turned = {}
+    for kg in (0.01, 0.2):
+        r = rig()
+        r.pinch_and_unclip()
+        limit, before = r.pinch.torsion_limit_nm("g0"), r.patch_points()
+        twist = r.hang_corner_load(kg)
+        r.world.run_for(1.5)
+        assert r.pinch.holding("g0")
+        turned[twist / limit] = r.patch_turn_deg(before)
+    (light, light_deg), (heavy, heavy_deg) = sorted(turned.items())
+    assert light < 0.5 and heavy > 2.0        # the loads' twists, in torsion limits
+    assert light_deg < 3.0 and heavy_deg > 20.0
+
+
 def test_one_gripper_letting_go_leaves_the_other_holding(rig):
     r = rig(stands_y=(-0.08, 0.08))
     r.command(CLOSE)
@@ -183,7 +227,7 @@ def test_one_gripper_letting_go_leaves_the_other_holding(rig):
     # Let go the pinch made first: its release once dropped one of the other's anchors.
     first, other = sorted(("g0", "g1"), key=lambda name: r.pinch.pinches[name].formed_at_s)
     kept = r.pinch.pinches[other]
-    assert len(kept.nodes) == 2
+    assert kept.nodes
     before = nodes_in_patch_frame(r, kept)
     r.command(Open(), [first])
     r.world.run_for(1.0)

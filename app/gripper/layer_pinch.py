@@ -20,11 +20,16 @@ and the physics engine supplies the forces:
    (normal force) is the contact force Bullet computes between spacer and pad b from
    the fingers' torque balance, averaged over each control period's physics steps.
 3. The hold: the nearest towel nodes are anchored to a `patch` (a small body that
-   collides with nothing), joined to pad a by a point-to-point constraint whose
-   `maxForce` is set every control period to friction x squeeze x 2 (the layer
+   collides with nothing), joined to pad a by point-to-point constraints whose
+   `maxForce` is set every control period to share friction x squeeze x 2 (the layer
    grips on both faces), towel-on-silicone friction being the product of the two
-   coefficients as in PyBullet. Pulled harder, the patch slides with the towel; the
-   pivot then moves to where the patch is, so a slip is kept; when the patch leaves
+   coefficients as in PyBullet. The clamped layer resists turning too (torsional
+   friction, about (2/3) x friction force x radius for a disc pressed evenly): three
+   constraints at three points of the patch, on a circle of that radius around it in
+   the pad's plane, each capped at a third, hold the patch's orientation up to
+   about friction force x radius; one point would leave the held towel free to swing
+   about it. Pulled or twisted harder, the patch slides or turns with the towel; the
+   pivots then move to where its points are, so a slip is kept; when the patch leaves
    pad a's footprint, or pad b stops pressing on the spacer (further than
    `squeeze_gap_m`, or less than `min_squeeze_n`), for `release_periods` periods,
    the pinch is let go. The patch's and spacer's weights are cancelled each step:
@@ -84,7 +89,7 @@ class PinchRule:
     min_squeeze_n: float = 0.1      # ... nor does it below this (smoothed) contact force
     squeeze_grace_s: float = 0.3
     squeeze_smoothing_s: float = 0.02  # over the periods' mean contact forces
-    slip_step_m: float = 0.002      # a patch this far from its pivot has slipped
+    slip_step_m: float = 0.002      # a hold point this far from its pivot has slipped (or turned)
     pad_friction_through_towel: bool = True
 
 
@@ -96,13 +101,14 @@ class Pinch:
     spacer: int
     weld: int                       # spacer -> pad a
     patch: int
-    hold: int                       # patch -> pad a, capped at the friction limit
+    holds: list[int]                # patch -> pad a at `points`, each capped at a third of the friction limit
     anchors: list[int]
     nodes: list[int]
     thickness_m: float
     spacer_vertices: np.ndarray     # in the spacer's own frame
     b_links: frozenset              # finger b's distal link and pad: what presses on the spacer
-    pivot: np.ndarray               # where the hold keeps the patch, in pad a's frame
+    points: np.ndarray              # (3, 3) the held points, in the patch's frame
+    pivots: np.ndarray              # (3, 3) where the holds keep them, in pad a's frame
     normal_n: float = -1.0          # smoothed squeeze on one face (N); < 0 until first measured
     lost_periods: int = 0
     formed_at_s: float = 0.0
@@ -175,6 +181,13 @@ class LayerPinch:
         """The most this pinch holds now: friction x the smoothed squeeze, on both faces."""
         pinch = self.pinches[name]
         return 0.0 if pinch is None else 2 * self.friction_coefficient(name) * max(pinch.normal_n, 0.0)
+
+    def torsion_limit_nm(self, name: str) -> float:
+        """About the most torque about the pad's normal this pinch holds now: the
+        friction limit at the hold points' radius (each point's cap acts per world
+        axis, so up to sqrt 2 more, depending on how the pad is turned)."""
+        pinch = self.pinches[name]
+        return 0.0 if pinch is None else self.friction_limit_n(name) * float(np.linalg.norm(pinch.points[0]))
 
     # --- the period hook --------------------------------------------------------------
     def update(self) -> None:
@@ -274,10 +287,17 @@ class LayerPinch:
         patch = self._body(gripper, self.rule.patch_mass_kg,
                            p.createCollisionShape(p.GEOM_SPHERE, radius=0.003, physicsClientId=cid), centre)
         anchors = [p.createSoftBodyAnchor(self.towel.body, i, patch, -1, physicsClientId=cid) for i in chosen]
-        hold = self._join(gripper, patch, p.JOINT_POINT2POINT)
-        p.changeConstraint(hold, maxForce=0.0, erp=self.rule.hold_erp, physicsClientId=cid)  # no squeeze yet
-        self.pinches[name] = Pinch(spacer, weld, patch, hold, anchors, chosen, thickness, vertices - centre, b_links,
-                                   self._in_pad_frame(gripper, patch), formed_at_s=gripper.world.sim_time)
+        # The hold points: on a circle in the pad's plane, (2/3) of the radius of the disc
+        # as large as the clamped area (the patch's frame is the world's when made).
+        radius = (2 / 3) * math.sqrt(float(np.prod(high - low)) / math.pi)
+        angles = np.radians([90.0, 210.0, 330.0])
+        points = radius * (np.outer(np.cos(angles), a.rotation[:, 1]) + np.outer(np.sin(angles), a.rotation[:, 2]))
+        holds = [self._join(gripper, patch, p.JOINT_POINT2POINT, point) for point in points]
+        for hold in holds:
+            p.changeConstraint(hold, maxForce=0.0, erp=self.rule.hold_erp, physicsClientId=cid)  # no squeeze yet
+        self.pinches[name] = Pinch(spacer, weld, patch, holds, anchors, chosen, thickness, vertices - centre, b_links,
+                                   points, self._in_pad_frame(gripper, patch, points),
+                                   formed_at_s=gripper.world.sim_time)
         self.events.append((gripper.world.sim_time, name, "formed", f"layer {1000 * thickness:.1f} mm, nodes {chosen}"))
 
     def _body(self, gripper, mass: float, shape: int, position) -> int:
@@ -293,34 +313,36 @@ class LayerPinch:
         p.resetBaseVelocity(body, velocity, physicsClientId=cid)
         return body
 
-    def _join(self, gripper, body: int, joint_type: int) -> int:
-        """A constraint holding `body` where it is now, relative to pad a."""
+    def _join(self, gripper, body: int, joint_type: int, point=(0.0, 0.0, 0.0)) -> int:
+        """A constraint holding `body`'s `point` (in its own frame) where it is now, relative to pad a."""
         cid = gripper.world.cid
         pad = p.getLinkState(gripper.body, gripper.pad_links["a"][1], computeForwardKinematics=True, physicsClientId=cid)
         position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         inv_pos, inv_orn = p.invertTransform(pad[4], pad[5])
-        local_pos, local_orn = p.multiplyTransforms(inv_pos, inv_orn, position, orientation)
+        local_orn = p.multiplyTransforms(inv_pos, inv_orn, position, orientation)[1]
+        local_pos = self._in_pad_frame(gripper, body, [point])[0]
         return p.createConstraint(body, -1, gripper.body, gripper.pad_links["a"][1], joint_type, [0, 0, 0],
-                                  [0, 0, 0], local_pos, childFrameOrientation=local_orn, physicsClientId=cid)
+                                  list(point), local_pos.tolist(), childFrameOrientation=local_orn,
+                                  physicsClientId=cid)
 
     # --- holding ----------------------------------------------------------------------
     def _limit_hold(self, name, gripper, pinch: Pinch) -> None:
-        """Coulomb's law on the hold: at most friction x squeeze, and a slip is kept."""
+        """Coulomb's law on the hold: at most friction x squeeze, and a slip or a turn is kept."""
         squeeze = pinch.squeeze_sum_n / pinch.squeeze_steps if pinch.squeeze_steps else self.squeeze_n(name)
         pinch.squeeze_sum_n, pinch.squeeze_steps = 0.0, 0
         if pinch.normal_n < 0:
             pinch.normal_n = squeeze
         alpha = 1.0 - math.exp(-gripper.world.config.control_dt / self.rule.squeeze_smoothing_s)
         pinch.normal_n += alpha * (squeeze - pinch.normal_n)
-        here = self._in_pad_frame(gripper, pinch.patch)
-        moved = float(np.linalg.norm(here - pinch.pivot))
-        kwargs = {}
-        if moved > self.rule.slip_step_m:  # it slid: hold it where it is now, not where it was
-            pinch.slipped_m += moved
-            pinch.pivot = here
-            kwargs["jointChildPivot"] = here.tolist()
-        p.changeConstraint(pinch.hold, maxForce=self.friction_limit_n(name), physicsClientId=gripper.world.cid,
-                           **kwargs)
+        here = self._in_pad_frame(gripper, pinch.patch, pinch.points)
+        slid = float(np.linalg.norm(here - pinch.pivots, axis=1).max()) > self.rule.slip_step_m
+        if slid:  # it slid or turned: hold it where it is now, not where it was
+            pinch.slipped_m += float(np.linalg.norm(here.mean(axis=0) - pinch.pivots.mean(axis=0)))
+            pinch.pivots = here
+        for hold, pivot in zip(pinch.holds, pinch.pivots):
+            kwargs = {"jointChildPivot": pivot.tolist()} if slid else {}
+            p.changeConstraint(hold, maxForce=self.friction_limit_n(name) / len(pinch.holds),
+                               physicsClientId=gripper.world.cid, **kwargs)
 
     def _squeezed(self, gripper, pinch: Pinch) -> bool:
         """Geometry, not a contact sample: pad b's face within `squeeze_gap_m` of the
@@ -332,12 +354,14 @@ class LayerPinch:
         patch = np.asarray(p.getBasePositionAndOrientation(pinch.patch, physicsClientId=cid)[0])[None, :]
         return bool(faces["b"].local(vertices)[:, 0].min() < self.rule.squeeze_gap_m and faces["a"].covers(patch)[0])
 
-    def _in_pad_frame(self, gripper, body: int) -> np.ndarray:
+    def _in_pad_frame(self, gripper, body: int, points) -> np.ndarray:
+        """`points` (N, 3) of `body`'s own frame, in pad a's frame."""
         cid = gripper.world.cid
         s = p.getLinkState(gripper.body, gripper.pad_links["a"][1], computeForwardKinematics=True, physicsClientId=cid)
-        position = p.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
+        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         inv_pos, inv_orn = p.invertTransform(s[4], s[5])
-        return np.array(p.multiplyTransforms(inv_pos, inv_orn, position, [0, 0, 0, 1])[0])
+        to_pad = p.multiplyTransforms(inv_pos, inv_orn, position, orientation)
+        return np.array([p.multiplyTransforms(*to_pad, list(q), [0, 0, 0, 1])[0] for q in points])
 
     def _each_step(self) -> None:
         """Cancel the stand-ins' weights; sum the squeeze over the period's steps (one
