@@ -11,9 +11,8 @@ from app.trials.registry import TaskRef
 
 @pytest.fixture(scope="module")
 def passes():
-    # Seeds 1 and 3 hand over; the task does on ~80-90% of seeds (README), so two seeds
-    # picked blind may hold a failure (seed 2 has failed since issue 15's changes to the
-    # contact threshold and the planner; seeds 0-9 still pass 8/10).
+    # Seeds 1 and 3 hand over; the task does on 29 of seeds 0-29 (README), so two seeds
+    # picked blind may hold a failure.
     jobs = [(1, {}), (3, {}), (1, {"lateral_compliance": False}), (1, {"swing_deg": 0.0}),
             (1, {"receiver_lets_go": True})]
     return run_jobs(TaskRef(name="pass_towel"), "pass_towel", jobs, workers=2)  # in job order
