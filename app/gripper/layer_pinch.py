@@ -315,15 +315,11 @@ class LayerPinch:
 
     def _join(self, gripper, body: int, joint_type: int, point=(0.0, 0.0, 0.0)) -> int:
         """A constraint holding `body`'s `point` (in its own frame) where it is now, relative to pad a."""
-        cid = gripper.world.cid
-        pad = p.getLinkState(gripper.body, gripper.pad_links["a"][1], computeForwardKinematics=True, physicsClientId=cid)
-        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-        inv_pos, inv_orn = p.invertTransform(pad[4], pad[5])
-        local_orn = p.multiplyTransforms(inv_pos, inv_orn, position, orientation)[1]
-        local_pos = self._in_pad_frame(gripper, body, [point])[0]
+        to_pad = self._pose_in_pad_frame(gripper, body)
+        local_pos = p.multiplyTransforms(*to_pad, list(point), [0, 0, 0, 1])[0]
         return p.createConstraint(body, -1, gripper.body, gripper.pad_links["a"][1], joint_type, [0, 0, 0],
-                                  list(point), local_pos.tolist(), childFrameOrientation=local_orn,
-                                  physicsClientId=cid)
+                                  list(point), local_pos, childFrameOrientation=to_pad[1],
+                                  physicsClientId=gripper.world.cid)
 
     # --- holding ----------------------------------------------------------------------
     def _limit_hold(self, name, gripper, pinch: Pinch) -> None:
@@ -354,13 +350,16 @@ class LayerPinch:
         patch = np.asarray(p.getBasePositionAndOrientation(pinch.patch, physicsClientId=cid)[0])[None, :]
         return bool(faces["b"].local(vertices)[:, 0].min() < self.rule.squeeze_gap_m and faces["a"].covers(patch)[0])
 
-    def _in_pad_frame(self, gripper, body: int, points) -> np.ndarray:
-        """`points` (N, 3) of `body`'s own frame, in pad a's frame."""
+    def _pose_in_pad_frame(self, gripper, body: int):
+        """`body`'s base pose (position, quaternion) in pad a's frame."""
         cid = gripper.world.cid
         s = p.getLinkState(gripper.body, gripper.pad_links["a"][1], computeForwardKinematics=True, physicsClientId=cid)
-        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=cid)
         inv_pos, inv_orn = p.invertTransform(s[4], s[5])
-        to_pad = p.multiplyTransforms(inv_pos, inv_orn, position, orientation)
+        return p.multiplyTransforms(inv_pos, inv_orn, *p.getBasePositionAndOrientation(body, physicsClientId=cid))
+
+    def _in_pad_frame(self, gripper, body: int, points) -> np.ndarray:
+        """`points` (N, 3) of `body`'s own frame, in pad a's frame."""
+        to_pad = self._pose_in_pad_frame(gripper, body)
         return np.array([p.multiplyTransforms(*to_pad, list(q), [0, 0, 0, 1])[0] for q in points])
 
     def _each_step(self) -> None:
