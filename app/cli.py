@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from app.bench.command import bench_main
+from app.engine import EngineBuildError, engine_main
 from app.gripper.calibration import (PARAMS_ENV, CalibrationError, fit_joint_maps, joint_overrides,
                                      load_params_file, read_rows)
 from app.cli_args import MAX_SEED, Parser, UsageError, positive_float, positive_int, seed, writable_folder
@@ -38,8 +39,10 @@ def main(argv: list[str]) -> int:
             return _new_task(argv[1:])
         if argv[:1] == ["report"]:
             return _report(argv[1:])
+        if argv[:1] == ["engine"]:
+            return engine_main(argv[1:])
         return _tasks(argv)
-    except (UsageError, TaskLoadError, ConditionError, BatchSetupError, CalibrationError) as e:
+    except (UsageError, TaskLoadError, ConditionError, BatchSetupError, CalibrationError, EngineBuildError) as e:
         print(f"run.py: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -52,7 +55,8 @@ def _task_parser() -> argparse.ArgumentParser:
                 "Other commands (each has --help): 'run.py bench {sim,gripper,planning,trial,batch,cloth_contact}', "
                 "'run.py experiment NAME', 'run.py report' (the simulator against the paper), "
                 "'run.py new-task NAME' (a task file to start from), 'run.py calibrate joint_fit --csv F --out P' "
-                "(fit lab data; then --params P with any command).")
+                "(fit lab data; then --params P with any command), 'run.py engine {status,build,restore}' (PyBullet "
+                "built so that cloth layers rest on each other).")
     p.add_argument("task", nargs="?", help="built-in task name (see --list)")
     p.add_argument("--list", action="store_true", help="list the built-in tasks")
     p.add_argument("--task-file", metavar="FILE", help="run the task defined in a Python file of yours")

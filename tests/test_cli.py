@@ -60,6 +60,8 @@ def test_batch_prints_a_summary_and_writes_records(tmp_path):
     (["reach", "--trials", "2", "--backend", "slurm"], r"--backend: invalid choice: 'slurm'"),
     (["reach", "--gui"], r"--gui needs a display"),
     ([], r"give a task name or --task-file"),
+    (["engine", "rebuild"], r"invalid choice: 'rebuild'"),
+    (["engine", "build", "--install", "no-such.whl"], r"--install: no such file: no-such.whl"),
 ])
 def test_bad_input_gives_one_line_and_exit_code_2(args, message):
     result = run_cli(*args)
@@ -102,7 +104,9 @@ def test_each_experiment_and_bench_has_its_own_help():
     planning = run_cli("bench", "planning", "--help")
     assert planning.returncode == 0 and "--checker" in planning.stdout and "--scene" not in planning.stdout
     top = run_cli("--help").stdout
-    assert all(word in top for word in ("bench", "planning", "batch", "experiment", "new-task"))
+    assert all(word in top for word in ("bench", "planning", "batch", "experiment", "new-task", "engine"))
+    status = run_cli("engine", "status")
+    assert status.returncode == 0 and status.stdout.startswith("pybullet 3.2.7")
 
 
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run (Debian package xvfb)")

@@ -98,13 +98,21 @@ def test_letting_go_high_above_the_cloth_folds_worse(folds):
 
 
 def test_pybullet_holds_a_cloth_layer_on_another_until_part_of_it_touches_the_table():
-    """Why real folds fail the judge (bench cloth_contact): a sheet lying wholly over another rests
-    about two margins up, aligned or shifted half a cell; shifted so that its edge overhangs onto
-    the table, it sinks into the lower sheet (Bullet gives no cloth-cloth impulse where both
-    sides touch a rigid body; a fold's crease always does). If this starts failing after a
-    PyBullet upgrade, cloth contact may have changed: re-measure the fold."""
+    """Why real folds fail the judge on PyPI's PyBullet (bench cloth_contact): a sheet lying wholly
+    over another rests about two margins up, aligned or shifted half a cell; shifted so that its
+    edge overhangs onto the table, it sinks into the lower sheet (Bullet gives no cloth-cloth
+    impulse where both sides touch a rigid body; a fold's crease always does). On this project's
+    engine build (`run.py engine build`, app/engine.py) the overhanging sheet rests too, its
+    fallen edge on the table. If this starts failing after a PyBullet upgrade, cloth contact
+    may have changed: re-measure the fold."""
     from app.bench.cloth_contact_bench import probe
+    from app.engine import cloth_layers_patched
     aligned, inside, overhanging = probe(0.0), probe(0.014, overhang=False), probe(0.014)
-    assert aligned["held"] and 5.0 < aligned["separation_mm"] < 6.5
-    assert inside["held"] and 5.0 < inside["separation_mm"] < 6.5
-    assert not overhanging["held"] and overhanging["lowest_upper_node_mm"] < 3.0
+    patched = cloth_layers_patched()
+    resting = (4.5, 6.5) if patched else (5.0, 6.5)   # measured: 5.15 / 4.9 mm on the build, 5.7 / 5.6 on the wheel
+    for sheet in (aligned, inside):
+        assert sheet["held"] and resting[0] < sheet["separation_mm"] < resting[1]
+    if patched:   # 4.04 mm: the fallen edge on the table, the rest on the lower sheet
+        assert overhanging["held"] and 3.5 < overhanging["separation_mm"] < 4.5
+    else:         # 0.0 mm: sunk
+        assert not overhanging["held"] and overhanging["lowest_upper_node_mm"] < 3.0

@@ -1,0 +1,146 @@
+"""Which physics engine runs the simulation, and a build of PyBullet that lets cloth
+layers rest on each other (`run.py engine`).
+
+PyBullet 3.2.7 (the PyPI wheel) gives a cloth node no push from another cloth layer
+while the node touches a rigid body, nor the layer's face while that face does
+(Bullet's `btSoftBody::applyRepulsionForce`). Its deformable world touches cloth to
+rigid bodies through faces only, and a face near one marks all three of its nodes
+as touching it, so a folded towel's upper layer, which meets the table at the crease,
+loses its support there and sinks through the lower one, row after row (README
+Folding; `bench cloth_contact`). The build here changes that one line: the node gets
+its push whatever it touches; the face side is unchanged. Nothing else differs, so
+a towel without self-collision (pick_towel, pass_towel) simulates identically, and
+the wheel stays the default install: the build takes 6-13 minutes on 2 cores.
+
+The build carries a local version label (`3.2.7+bhg6.cloth1`), which trial batches
+record (`batch.json`: `engine`) so that results from the two engines never mix.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+import tarfile
+import tempfile
+from importlib import metadata
+from pathlib import Path
+
+from app.cli_args import Parser, UsageError, writable_folder
+
+BASE_VERSION = "3.2.7"
+LABEL = "bhg6.cloth1"
+PATCHED_VERSION = f"{BASE_VERSION}+{LABEL}"
+HEADER = "src/BulletSoftBody/btSoftBody.h"
+ORIGINAL = "int face_penetration = 0, node_penetration = node->m_constrained;"
+PATCHED = ("int face_penetration = 0, node_penetration = 0;  "
+           "// bhg6: a node touching a rigid body still gets its push from the other layer")
+SETUP_VERSION = f"version='{BASE_VERSION}',"
+
+
+class EngineBuildError(Exception):
+    """The engine could not be built or installed; one line for the user."""
+
+
+def engine_version() -> str:
+    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth1' for our build."""
+    try:
+        return metadata.version("pybullet")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def cloth_layers_patched() -> bool:
+    return engine_version().endswith("+" + LABEL)
+
+
+def patch_source(root: Path) -> None:
+    """Apply the change to an unpacked PyBullet source tree (and label its version).
+    Refuses, naming the file, if the source is not the one the change was written for."""
+    edits = []
+    for relative, old, new in ((HEADER, ORIGINAL, PATCHED), ("setup.py", SETUP_VERSION, f"version='{PATCHED_VERSION}',")):
+        path = root / relative
+        if not path.exists():
+            raise EngineBuildError(f"{path} is missing: not a PyBullet {BASE_VERSION} source tree")
+        text = path.read_text()
+        if text.count(old) != 1:
+            raise EngineBuildError(f"{path}: expected exactly one '{old}' (PyBullet {BASE_VERSION}); "
+                                   "the source differs, so nothing was changed")
+        edits.append((path, text.replace(old, new)))
+    for path, text in edits:   # all checked first: never a half-patched tree
+        path.write_text(text)
+
+
+def _run(command: list[str], what: str, cwd: Path | None = None) -> None:
+    print("+ " + " ".join(command), flush=True)
+    if subprocess.run(command, cwd=cwd).returncode != 0:
+        raise EngineBuildError(f"{what} failed (command above)")
+
+
+def build(wheel_dir: Path, install: bool = True) -> Path:
+    """Download PyBullet's source from PyPI, patch it, build a wheel into `wheel_dir`
+    and (by default) install it into this Python environment in place of the wheel."""
+    wheel_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="bhg6-engine-") as tmp:
+        tmp = Path(tmp)
+        _run([sys.executable, "-m", "pip", "download", f"pybullet=={BASE_VERSION}", "--no-binary", ":all:",
+              "--no-deps", "-d", str(tmp)], "downloading the PyBullet source")
+        archives = list(tmp.glob("pybullet-*.tar.gz"))
+        if len(archives) != 1:
+            raise EngineBuildError(f"expected one pybullet source archive in {tmp}, found {len(archives)}")
+        with tarfile.open(archives[0]) as archive:
+            safe = {"filter": "data"} if hasattr(tarfile, "data_filter") else {}  # Python >= 3.10.12
+            archive.extractall(tmp, **safe)
+        root = tmp / f"pybullet-{BASE_VERSION}"
+        patch_source(root)
+        print(f"patched {HEADER} and labelled the version {PATCHED_VERSION}; compiling (6-13 min on 2 cores)",
+              flush=True)
+        _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(wheel_dir), str(root)],
+             "building the wheel")
+    wheels = sorted(wheel_dir.glob(f"pybullet-{PATCHED_VERSION.replace('+', '*')}*.whl"))
+    if not wheels:
+        raise EngineBuildError(f"no pybullet {PATCHED_VERSION} wheel in {wheel_dir} after the build")
+    if install:
+        install_wheel(wheels[-1])
+    return wheels[-1]
+
+
+def install_wheel(wheel: Path) -> None:
+    _run([sys.executable, "-m", "pip", "install", "--force-reinstall", "--no-deps", str(wheel)],
+         "installing the wheel")
+
+
+def restore_wheel() -> None:
+    """Back to PyPI's PyBullet."""
+    _run([sys.executable, "-m", "pip", "install", "--force-reinstall", "--no-deps", f"pybullet=={BASE_VERSION}"],
+         "installing PyPI's wheel")
+
+
+def engine_main(argv: list[str]) -> int:
+    """`run.py engine status|build|restore`."""
+    p = Parser(prog="run.py engine", description="Which PyBullet runs the simulation; build and install the one "
+               "whose cloth layers rest on each other (app/engine.py: one line of Bullet changed; 6-13 min to "
+               "compile on 2 cores), or go back to PyPI's wheel.")
+    p.add_argument("action", choices=("status", "build", "restore"))
+    p.add_argument("--wheel-dir", metavar="DIR", default="results/engine",
+                   help="build: where the wheel is written (default results/engine)")
+    p.add_argument("--no-install", action="store_true", help="build: write the wheel, do not install it")
+    p.add_argument("--install", metavar="WHEEL", help="build: install this wheel from an earlier build instead")
+    args = p.parse_args(argv)
+    if args.action == "status":
+        patched = cloth_layers_patched()
+        print(f"pybullet {engine_version()}: "
+              + ("cloth layers rest on each other (this project's build)" if patched else
+                 "PyPI's wheel (a cloth layer touching a rigid body sinks into the layer under it)"))
+        return 0
+    if args.action == "restore":
+        restore_wheel()
+        return 0
+    if args.install:
+        wheel = Path(args.install)
+        if not wheel.is_file():
+            raise UsageError(f"--install: no such file: {wheel}")
+        install_wheel(wheel)
+        return 0
+    writable_folder(args.wheel_dir, "--wheel-dir")
+    wheel = build(Path(args.wheel_dir), install=not args.no_install)
+    print(f"built {wheel}" + ("" if args.no_install else " and installed it; 'run.py engine restore' undoes it"))
+    return 0
