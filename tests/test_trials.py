@@ -2,6 +2,7 @@ import json
 
 import pytest
 
+from app.engine import engine_version
 from app.trials.batch import BatchSetupError, BatchSpec, run_batch
 from app.trials.batch_folder import read_records
 from app.trials.registry import TaskRef
@@ -91,6 +92,17 @@ def test_resume_refuses_a_batch_with_other_overrides_or_another_task_file(tmp_pa
         run_batch(BatchSpec(TaskRef(file=str(changed)), "flaky", [0, 4], tmp_path / "f", resume=True),
                   progress=False)
     assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 1   # nothing ran, nothing was mixed in
+
+
+def test_resume_refuses_a_batch_that_ran_on_another_physics_engine(tmp_path):
+    run_batch(BatchSpec(TaskRef("reach"), "reach", [0], tmp_path, workers=1), progress=False)
+    identity = json.loads((tmp_path / "batch.json").read_text())
+    assert identity["engine"] == engine_version()
+    identity["engine"] = "3.2.7+another.build"   # as if run before the engine was swapped
+    (tmp_path / "batch.json").write_text(json.dumps(identity))
+    with pytest.raises(BatchSetupError, match="different batch.*engine"):
+        run_batch(BatchSpec(TaskRef("reach"), "reach", [0, 1], tmp_path, resume=True), progress=False)
+    assert len((tmp_path / "trials.jsonl").read_text().splitlines()) == 1
 
 
 def test_a_records_file_with_lines_that_are_not_records_is_refused_untouched(tmp_path):

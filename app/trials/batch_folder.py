@@ -3,7 +3,8 @@ and its summary (`summary.json`).
 
 The identity says what the records are trials of: the task, the task file and its
 content hash, the condition overrides, whether signals are kept, and the code that
-ran them (a hash of the app's sources; the git commit too, when there is one).
+ran them (a hash of the app's sources; the git commit too, when there is one) on
+which physics engine (`app.engine`: PyPI's PyBullet or this project's build).
 `--resume` continues a batch only with the same identity, so one summary never
 mixes two experiments. A records file is refused rather than rewritten when any
 line is not a trial record, except a torn last one (the start of a record: a batch
@@ -17,6 +18,7 @@ import os
 import subprocess
 from pathlib import Path
 
+from app.engine import engine_version
 from app.gripper.calibration import PARAMS_ENV
 from app.trials.records import TrialRecord
 
@@ -56,11 +58,11 @@ def batch_identity(task_name: str, task_file: str | None, overrides: dict, signa
     return {"task": task_name, "task_file": str(Path(task_file).resolve()) if task_file else None,
             "task_file_sha256": file_hash, "overrides": overrides, "signals": signals,
             "gripper_params_sha256": hashlib.sha256(params.encode()).hexdigest()[:16] if params else None,
-            "code_version": code_version(), "git_commit": _git_commit()}
+            "code_version": code_version(), "engine": engine_version(), "git_commit": _git_commit()}
 
 
 # What must match for --resume (the file's path and the git commit are for people).
-MUST_MATCH = ("task", "task_file_sha256", "overrides", "signals", "gripper_params_sha256", "code_version")
+MUST_MATCH = ("task", "task_file_sha256", "overrides", "signals", "gripper_params_sha256", "code_version", "engine")
 
 
 def read_records(path: Path) -> tuple[list[TrialRecord], bool]:
