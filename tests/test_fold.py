@@ -81,14 +81,19 @@ def test_the_two_gripper_fold_lays_the_near_half_over_the_far_one(folds):
     assert 0.4 < m["fold1_footprint_ratio"] < 0.6          # half the towel's area: it is folded
 
 
-def test_the_judge_fails_a_fold_whose_layers_sink_into_each_other(folds):
-    # PyBullet's cloth self-collision lets parts of the laid half sink into the other
-    # (README, fold_towel): the layer check catches it.
+def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_rest_on_the_build(folds):
+    # PyPI's PyBullet lets parts of the laid half sink into the other (README, Folding): the
+    # judge's layer check catches it. This project's engine build (`run.py engine build`)
+    # keeps them apart: measured seed 1, 0% through, 11.8 mm apart (the wheel: 6%, 12.7 mm).
+    from app.engine import cloth_layers_patched
     record = folds[0]
     m = record.metrics
     low, high = LAYER_SEPARATION_M
-    sunk = m["fold1_layer_pass_through"] >= MAX_PASS_THROUGH or not low <= m["fold1_layer_separation_m"] <= high
-    assert sunk and not record.success
+    rests = m["fold1_layer_pass_through"] < MAX_PASS_THROUGH and low <= m["fold1_layer_separation_m"] <= high
+    if cloth_layers_patched():
+        assert rests
+    else:
+        assert not rests and not record.success
 
 
 def test_letting_go_high_above_the_cloth_folds_worse(folds):
