@@ -10,7 +10,7 @@ loses its support there and sinks through the lower one, row after row (README
 Folding; `bench cloth_contact`). The build here changes that one line: the node gets
 its push whatever it touches; the face side is unchanged. Nothing else differs, so
 a towel without self-collision (pick_towel, pass_towel) simulates identically, and
-the wheel stays the default install: the build takes 6-13 minutes on 2 cores.
+the wheel stays the default install: the build takes 4 minutes on an idle 2-core machine.
 
 The build carries a local version label (`3.2.7+bhg6.cloth1`), which trial batches
 record (`batch.json`: `engine`) so that results from the two engines never mix.
@@ -91,7 +91,7 @@ def build(wheel_dir: Path, install: bool = True) -> Path:
             archive.extractall(tmp, **safe)
         root = tmp / f"pybullet-{BASE_VERSION}"
         patch_source(root)
-        print(f"patched {HEADER} and labelled the version {PATCHED_VERSION}; compiling (6-13 min on 2 cores)",
+        print(f"patched {HEADER} and labelled the version {PATCHED_VERSION}; compiling (~4 min on 2 idle cores)",
               flush=True)
         _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(wheel_dir), str(root)],
              "building the wheel")
@@ -117,7 +117,7 @@ def restore_wheel() -> None:
 def engine_main(argv: list[str]) -> int:
     """`run.py engine status|build|restore`."""
     p = Parser(prog="run.py engine", description="Which PyBullet runs the simulation; build and install the one "
-               "whose cloth layers rest on each other (app/engine.py: one line of Bullet changed; 6-13 min to "
+               "whose cloth layers rest on each other (app/engine.py: one line of Bullet changed; ~4 min to "
                "compile on 2 cores), or go back to PyPI's wheel.")
     p.add_argument("action", choices=("status", "build", "restore"))
     p.add_argument("--wheel-dir", metavar="DIR", default="results/engine",
