@@ -2,6 +2,7 @@
 import json
 import re
 
+from app.engine import engine_version
 from app.report.paper_rows import LABELS, paper_rows
 from conftest import run_cli
 
@@ -16,6 +17,7 @@ def test_report_on_a_tiny_configuration_writes_md_html_and_json(tmp_path):
     assert report["paper_rows"] and all(row["label"] in LABELS for row in report["paper_rows"])
     assert {row["quantity"].split(":")[0] for row in report["paper_rows"]} >= {"pressure tracking bandwidth (Hz), Fig. 8"}
     assert report["tasks"]["reach"]["trials"] == 1
+    assert report["engine"] == engine_version() and f"PyBullet {engine_version()}" in (out / "report.md").read_text()
     page = (out / "report.html").read_text()
     sources = re.findall(r"src='([^']*)'", page) + re.findall(r'src="([^"]*)"', page)
     assert len(sources) == 3 and all(s.startswith("data:image/png;base64,") for s in sources)  # every figure inside

@@ -18,6 +18,7 @@ from types import SimpleNamespace
 from tqdm import tqdm
 
 from app import experiments
+from app.engine import engine_version
 from app.report.paper_rows import paper_rows
 from app.report.render import write_html, write_markdown
 from app.trials.batch import BatchSpec, run_batch
@@ -64,7 +65,7 @@ def build_report(out: Path, quick: bool = False, backend: str = "local", workers
         figure = out / "figures" / "fig13_tolerance_per_angle.png"
         tolerance_per_angle(results["approach_tolerance"], str(figure))
         figures["fig13_tolerance_per_angle"] = figure
-    report = {"quick": quick, "backend": backend, "seeds_per_task": seeds,
+    report = {"quick": quick, "backend": backend, "seeds_per_task": seeds, "engine": engine_version(),
               "run_time_s": time.perf_counter() - start, "paper_rows": paper_rows(results),
               "tasks": task_summaries, "experiments": {n: _text(n, r) for n, r in results.items()},
               "figures": {n: str(p.relative_to(out)) for n, p in figures.items()}}

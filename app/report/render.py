@@ -30,8 +30,8 @@ def _task_rows(report: dict) -> list[list[str]]:
 
 def _header(report: dict) -> str:
     kind = "quick" if report["quick"] else "full"
-    return (f"{kind} report, {report['seeds_per_task']} seeds a task, backend {report['backend']}; "
-            f"ran in {report['run_time_s'] / 60:.1f} min")
+    return (f"{kind} report, {report['seeds_per_task']} seeds a task, backend {report['backend']}, "
+            f"PyBullet {report['engine']}; ran in {report['run_time_s'] / 60:.1f} min")
 
 
 def write_markdown(report: dict, path: Path) -> None:
