@@ -95,7 +95,7 @@ def build(wheel_dir: Path, install: bool = True) -> Path:
               flush=True)
         _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(wheel_dir), str(root)],
              "building the wheel")
-    wheels = sorted(wheel_dir.glob(f"pybullet-{PATCHED_VERSION.replace('+', '*')}*.whl"))
+    wheels = sorted(wheel_dir.glob(f"pybullet-{PATCHED_VERSION}-*.whl"))
     if not wheels:
         raise EngineBuildError(f"no pybullet {PATCHED_VERSION} wheel in {wheel_dir} after the build")
     if install:

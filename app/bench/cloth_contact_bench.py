@@ -14,7 +14,9 @@ repulsion impulse that it does not apply between a node and a face that are both
 contact with a rigid body (and PyBullet always turns on face contact with rigid
 bodies), so once part of the upper layer touches the table, its neighbours lose their
 support one after another. A folded towel's upper layer always touches the table along
-the crease: that is why the fold judge fails real folds. Re-run after a PyBullet upgrade.
+the crease: that is why the fold judge fails real folds on PyPI's wheel (`run.py engine
+build` installs a PyBullet without the skip, on which the overhanging sheet rests too).
+Re-run after a PyBullet upgrade.
 """
 from __future__ import annotations
 
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
+from app.engine import engine_version
 from app.sim.towel import TowelConfig, cloth_material, grid_triangles
 
 NODES, SIZE_M, HZ = 8, 0.20, 480
@@ -81,12 +84,12 @@ def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True) -> dict:
 
 def run_cloth_contact_bench(offsets_mm: tuple[float, ...] = (0, 3, 6, 9, 14)) -> dict:
     cell_mm = SIZE_M / (NODES - 1) * 1000
-    return {"node_spacing_mm": round(cell_mm, 1), "margin_mm": MARGIN_M * 1000,
+    return {"engine": engine_version(), "node_spacing_mm": round(cell_mm, 1), "margin_mm": MARGIN_M * 1000,
             "probes": [probe(offset / 1000, overhang=overhang) for overhang in (True, False) for offset in offsets_mm]}
 
 
 def format_report(result: dict) -> str:
-    lines = [f"Cloth on cloth, sheets {result['node_spacing_mm']} mm between nodes, margin {result['margin_mm']} mm, "
+    lines = [f"PyBullet {result['engine']}. Cloth on cloth, sheets {result['node_spacing_mm']} mm between nodes, margin {result['margin_mm']} mm, "
              "the lower one 8 x 8; the upper one (8 x 8: overhangs when shifted; 7 x 7: lies wholly over the "
              "lower one) shifted sideways (along x and y) by the offset:",
              f"{'upper':>6} {'offset mm':>10} {'separation mm':>14} {'lowest upper node mm':>21}  held"]

@@ -335,10 +335,10 @@ class LayerPinch:
         if slid:  # it slid or turned: hold it where it is now, not where it was
             pinch.slipped_m += float(np.linalg.norm(here.mean(axis=0) - pinch.pivots.mean(axis=0)))
             pinch.pivots = here
+        share = self.friction_limit_n(name) / len(pinch.holds)
         for hold, pivot in zip(pinch.holds, pinch.pivots):
             kwargs = {"jointChildPivot": pivot.tolist()} if slid else {}
-            p.changeConstraint(hold, maxForce=self.friction_limit_n(name) / len(pinch.holds),
-                               physicsClientId=gripper.world.cid, **kwargs)
+            p.changeConstraint(hold, maxForce=share, physicsClientId=gripper.world.cid, **kwargs)
 
     def _squeezed(self, gripper, pinch: Pinch) -> bool:
         """Geometry, not a contact sample: pad b's face within `squeeze_gap_m` of the
