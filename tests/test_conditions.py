@@ -45,6 +45,16 @@ def test_bad_values_are_refused_with_a_reason(item, message):
         parse_overrides(CONDITIONS, [item])
 
 
+def test_overrides_given_in_python_take_the_condition_s_type_or_are_refused():
+    """run_trial and batch specs pass values without parsing them from text."""
+    values = resolve(CONDITIONS, {"a": 1, "b": 4.0, "on": np.bool_(False)}, np.random.default_rng(0))
+    assert values["a"] == 1.0 and type(values["a"]) is float
+    assert values["b"] == 4 and type(values["b"]) is int and values["on"] is False
+    for name, value in (("b", 1.5), ("b", True), ("a", "0.5"), ("a", float("nan")), ("on", 1), ("mode", 3)):
+        with pytest.raises(ConditionError, match="not a valid"):
+            resolve(CONDITIONS, {name: value}, np.random.default_rng(0))
+
+
 def test_bad_declarations_are_caught():
     with pytest.raises(ConditionError):
         Condition("x", 5.0, 0.0, 1.0).validate_declaration()

@@ -65,12 +65,28 @@ class Condition:
         return self.check(value)
 
     def check(self, value: Any) -> Any:
+        value = self._of_kind(value)
         if self.kind in (float, int) and not self.low <= value <= self.high:
             raise ConditionError(f"{self.name}={value} is outside its range [{self.low}, {self.high}]"
                                  f"{' ' + self.unit if self.unit else ''}")
         if self.choices and value not in self.choices:
             raise ConditionError(f"{self.name}={value!r} is not one of {', '.join(map(str, self.choices))}")
         return value
+
+    def _of_kind(self, value: Any) -> Any:
+        """`value` as this condition's type: overrides given in Python (`run_trial`, a
+        batch spec) skip `parse`, and a 16.0 for a grid size or "2" for a count would
+        otherwise fail deep inside the trial."""
+        number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+        if self.kind is int and number and float(value).is_integer():
+            return int(value)
+        if self.kind is float and number and np.isfinite(value):
+            return float(value)
+        if self.kind is bool and isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        if self.kind is str and isinstance(value, str):
+            return value
+        raise ConditionError(f"{self.name}={value!r} is not a valid {self.kind.__name__}")
 
     def sample(self, rng: np.random.Generator) -> Any:
         if self.kind is int:
