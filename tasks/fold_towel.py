@@ -31,7 +31,6 @@ from app.task_api import Condition, Task, Verdict
 from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config
 
 SIDES = ("left", "right")
-GRASP_SPREAD_M = 0.08            # the two grasps on the moving edge, each side of its middle
 INSET_M = 0.04
 GATHERED_M = 0.02               # cloth the pinch folds between its pads no longer reaches the fold (tuned: 0 and 0.05 scored lower)
 SETTLE_S = 1.5                   # the cloth comes to rest before it is judged or seen again
@@ -52,6 +51,9 @@ class FoldTowel(Task):
         *towel_pose_conditions(x=(0.42, 0.48), y=(-0.03, 0.03), yaw_deg=10.0),
         Condition("folds", 2, 1, 2, doc="1: fold in half with both grippers; 2: then fold again with one"),
         Condition("carry_away", True, doc="finally one gripper picks the folded towel and lifts it away"),
+        Condition("grasp_spread_mm", 125.0, 40.0, 140.0, "mm",
+                  doc="each grasp's distance from the middle of the edge that moves (125: 2.5 cm from the corners "
+                      "of the 30 cm towel; 80 laid the edge between the grasps shorter, README Folding)"),
         Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm", doc="height of the carry's arc"),
         Condition("release_height_mm", 0.0, 0.0, 150.0, "mm",
                   doc="the fingers open this far above the towel's surface (0: on the cloth)"),
@@ -86,10 +88,11 @@ class FoldTowel(Task):
         # The carry ends with the tool centre back at the detected surface (not pressed
         # into the stack as at the poke: that pushes the top layer through the bottom).
         lift, release = c["fold_lift_mm"] / 1000, PRESS_M + c["release_height_mm"] / 1000
+        spread = c["grasp_spread_mm"] / 1000
 
         def first_fold():
             return edge_fold(board.towel_detection.corners_world, (1.0, 0.0),
-                             {"left": GRASP_SPREAD_M, "right": -GRASP_SPREAD_M}, INSET_M, GATHERED_M)
+                             {"left": spread, "right": -spread}, INSET_M, GATHERED_M)
 
         def second_fold():
             return edge_fold(board.folded_once.corners_world, (0.0, 1.0), {"right": 0.0}, INSET_M, GATHERED_M)

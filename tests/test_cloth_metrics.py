@@ -44,3 +44,20 @@ def test_mirror_pairs_pair_each_node_once_across_the_midline():
     moved, partners = mirror_pairs(N, "rows", "high")
     assert len(moved) == N * N // 2 and not set(moved) & set(partners)
     assert np.all(moved // N >= N // 2) and np.all(moved // N + partners // N == N - 1)
+
+
+@pytest.mark.parametrize("n, expected", [(10, 0.797), (16, 0.869)])
+def test_a_grid_creased_on_a_node_line_scores_below_a_perfect_fold(n, expected):
+    """The measure's resolution: a fold that is perfect but creased on a line of nodes
+    leaves every mirrored pair one cell apart, against n/2 cells on average when flat,
+    so it scores about 1 - 2/n: a 10 x 10 towel must crease between node lines to reach
+    0.8 (README, Folding)."""
+    xs = np.linspace(-SIZE / 2, SIZE / 2, n)
+    flat_nodes = np.array([[x, y, 0.005] for y in xs for x in xs])
+    crease = xs[n // 2]
+    nodes = flat_nodes.copy()
+    moving = nodes[:, 0] < crease - 1e-9
+    nodes[moving, 0] = 2 * crease - nodes[moving, 0]
+    nodes[moving, 2] += 0.006
+    m = fold_metrics(nodes, flat_nodes, grid_triangles(n), n)
+    assert m.fold_performance == pytest.approx(expected, abs=0.002) and m.layer_pass_through == 0.0

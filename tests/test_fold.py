@@ -84,14 +84,15 @@ def test_the_two_gripper_fold_lays_the_near_half_over_the_far_one(folds):
 def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_rest_on_the_build(folds):
     # PyPI's PyBullet lets parts of the laid half sink into the other (README, Folding): the
     # judge's layer check catches it. This project's engine build (`run.py engine build`)
-    # keeps them apart: measured seed 1, 0% through, 11.8 mm apart (the wheel: 6%, 12.7 mm).
+    # keeps them apart, and there this fold passes the judge: measured seed 1, 4% through,
+    # 7.7 mm apart, mirror 0.818, drift 2.8 cm (the wheel: 12% through, mirror 0.812).
     from app.engine import cloth_layers_patched
     record = folds[0]
     m = record.metrics
     low, high = LAYER_SEPARATION_M
     rests = m["fold1_layer_pass_through"] < MAX_PASS_THROUGH and low <= m["fold1_layer_separation_m"] <= high
     if cloth_layers_patched():
-        assert rests
+        assert rests and record.success
     else:
         assert not rests and not record.success
 
