@@ -15,4 +15,25 @@ def _import_pybullet_quietly() -> None:
         os.close(null)
 
 
+def _same_blas_kernels_on_every_x86_machine() -> None:
+    # numpy's OpenBLAS picks its kernels by CPU, and they round differently: turn_pen
+    # seed 0 rolled the pen 2.4 deg with the Haswell/Zen kernels and 16.5 deg with the
+    # Nehalem ones (the IK and the controllers' small matrix products feed the physics).
+    # Same seed, same outcome on every worker needs one kernel everywhere: Haswell's
+    # (AVX2 + FMA, what most x86 servers since 2013 have). Only before numpy loads, only
+    # where the CPU can run it, and never over a choice the user made.
+    import platform
+    import sys
+    if "numpy" in sys.modules or "OPENBLAS_CORETYPE" in os.environ or platform.machine() not in ("x86_64", "AMD64"):
+        return
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((line.split() for line in f if line.startswith("flags")), [])
+    except OSError:
+        return
+    if "avx2" in flags and "fma" in flags:
+        os.environ["OPENBLAS_CORETYPE"] = "Haswell"
+
+
+_same_blas_kernels_on_every_x86_machine()
 _import_pybullet_quietly()

@@ -18,7 +18,7 @@ def ball():
 @pytest.fixture(scope="module")
 def pen():
     default, wide, off_centre = run_jobs(TaskRef(name="turn_pen"), "turn_pen", [
-        (0, {"swing_deg": 4.5}), (0, {"swing_deg": 8.0}), (1, {"pen_x_offset_m": 0.003})], workers=2)
+        (1, {"swing_deg": 4.5}), (1, {"swing_deg": 8.0}), (1, {"pen_x_offset_m": -0.003})], workers=2)
     return {4.5: default, 8.0: wide, "off_centre": off_centre}
 
 

@@ -116,3 +116,22 @@ def test_wilson_interval_matches_known_values():
     low, high = wilson_interval(8, 10)
     assert low == pytest.approx(0.4902, abs=1e-4) and high == pytest.approx(0.9433, abs=1e-4)
     assert wilson_interval(10, 10)[1] == 1.0 and wilson_interval(0, 10)[0] == 0.0
+
+
+def test_numpy_uses_one_blas_kernel_on_every_avx2_x86_machine():
+    """Same seed, same outcome on any worker: OpenBLAS's CPU-chosen kernels round
+    differently (turn_pen seed 0 rolled 2.4 or 16.5 deg), so `app` fixes them."""
+    import os
+    import platform
+    import subprocess
+    import sys
+    flags = open("/proc/cpuinfo").read().split() if os.path.exists("/proc/cpuinfo") else []
+    if platform.machine() != "x86_64" or "avx2" not in flags or "fma" not in flags:
+        pytest.skip("an x86 CPU with AVX2 and FMA")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    code = "import app, os, numpy; print(os.environ.get('OPENBLAS_CORETYPE'))"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "Haswell"
+    chosen = subprocess.run([sys.executable, "-c", code], env={**env, "OPENBLAS_CORETYPE": "Zen"},
+                            capture_output=True, text=True, check=True)
+    assert chosen.stdout.strip() == "Zen"      # a user's own choice stands
