@@ -22,17 +22,22 @@ def _same_blas_kernels_on_every_x86_machine() -> None:
     # Same seed, same outcome on every worker needs one kernel everywhere: Haswell's
     # (AVX2 + FMA, what most x86 servers since 2013 have). Only before numpy loads, only
     # where the CPU can run it, and never over a choice the user made.
-    import platform
     import sys
-    if "numpy" in sys.modules or "OPENBLAS_CORETYPE" in os.environ or platform.machine() not in ("x86_64", "AMD64"):
-        return
+    if "numpy" not in sys.modules and "OPENBLAS_CORETYPE" not in os.environ and cpu_runs_haswell_kernels():
+        os.environ["OPENBLAS_CORETYPE"] = "Haswell"
+
+
+def cpu_runs_haswell_kernels() -> bool:
+    """An x86 CPU with AVX2 and FMA (read from /proc/cpuinfo; False where there is none)."""
+    import platform
+    if platform.machine() not in ("x86_64", "AMD64"):
+        return False
     try:
         with open("/proc/cpuinfo") as f:
             flags = next((line.split() for line in f if line.startswith("flags")), [])
     except OSError:
-        return
-    if "avx2" in flags and "fma" in flags:
-        os.environ["OPENBLAS_CORETYPE"] = "Haswell"
+        return False
+    return "avx2" in flags and "fma" in flags
 
 
 _same_blas_kernels_on_every_x86_machine()

@@ -58,5 +58,6 @@ def test_pen_that_leans_over_in_the_pinch_fails(pen):
 
 
 def test_pen_is_lost_when_the_swing_outruns_the_pads(pen):
-    # 8 deg moves each contact ~15 mm across a 22 mm wide pad: the pinch slips off.
+    # 8 deg moves each contact ~15 mm across a 22 mm wide pad: the pen no longer rolls
+    # with the pads (seed 1, measured: still held, rolled 5 deg against 115 at 4.5 deg).
     assert not pen[8.0].success

@@ -122,11 +122,10 @@ def test_numpy_uses_one_blas_kernel_on_every_avx2_x86_machine():
     """Same seed, same outcome on any worker: OpenBLAS's CPU-chosen kernels round
     differently (turn_pen seed 0 rolled 2.4 or 16.5 deg), so `app` fixes them."""
     import os
-    import platform
     import subprocess
     import sys
-    flags = open("/proc/cpuinfo").read().split() if os.path.exists("/proc/cpuinfo") else []
-    if platform.machine() != "x86_64" or "avx2" not in flags or "fma" not in flags:
+    from app import cpu_runs_haswell_kernels
+    if not cpu_runs_haswell_kernels():
         pytest.skip("an x86 CPU with AVX2 and FMA")
     env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
     code = "import app, os, numpy; print(os.environ.get('OPENBLAS_CORETYPE'))"
