@@ -83,6 +83,35 @@ def test_faults_on_ray_become_error_records_and_the_batch_goes_on(tmp_path):
     assert summary["statuses"]["error"] == 3
 
 
+PRIORITY_TASK = """
+import os
+import py_trees
+from app.task_api import Task, Verdict
+
+class Priority(Task):
+    name = "priority"
+    description = "Reports its worker's niceness."
+
+    def build_tree(self, ctx):
+        return py_trees.behaviours.Success("nothing")
+
+    def judge(self, ctx):
+        return Verdict(True, {"niceness": float(os.nice(0))})
+"""
+
+
+def test_trials_on_a_local_ray_run_at_the_drivers_priority(tmp_path):
+    # Ray's default puts its workers at nice 15, where any other load starves them into
+    # the wall-time limit (seen: the test above failed beside the rest of the suite).
+    task_file = tmp_path / "priority_task.py"
+    task_file.write_text(PRIORITY_TASK)
+    run_batch(BatchSpec(TaskRef(file=str(task_file)), "priority", [0], tmp_path / "out", backend="ray"),
+              progress=False)
+    record = _records(tmp_path / "out")[0]
+    assert record["status"] == "success", record
+    assert record["metrics"]["niceness"] == os.nice(0)
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

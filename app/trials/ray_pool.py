@@ -14,7 +14,8 @@ Connecting: `address` (default: `RAY_ADDRESS`) joins a running cluster, shipping
 this project's code to it as the job's `working_dir` (every node still needs the
 dependencies installed: `pip install -e '.[cluster]'`); without one, a local Ray
 instance is started for the batch and shut down after it, which ends every worker
-it started. Ray's token authentication stays on: a cluster refuses a driver without
+it started; its workers run at the driver's own priority (Ray's default lowers
+theirs). Ray's token authentication stays on: a cluster refuses a driver without
 its token (`~/.ray/auth_token`, or the file `RAY_AUTH_TOKEN_PATH` names).
 """
 from __future__ import annotations
@@ -76,8 +77,11 @@ class RayPool:
                     ray.init(address=address, runtime_env={"working_dir": str(PROJECT_ROOT),
                                                            "excludes": UPLOAD_EXCLUDES, "env_vars": env}, **quiet)
                 else:
+                    # Ray starts its workers at nice 15: beside any other load here (a local
+                    # pool, the test suite) a trial got ~3% of a core and hit the wall-time
+                    # limit (an import of 1.5 s took 37 s beside two busy processes).
                     ray.init(num_cpus=workers or os.cpu_count() or 1, _node_ip_address="127.0.0.1",
-                             include_dashboard=False, **quiet)
+                             include_dashboard=False, _system_config={"worker_niceness": 0}, **quiet)
         except ray.exceptions.AuthenticationError:
             raise RaySetupError(f"the Ray cluster at {address} refused this driver's token: copy the head node's "
                                 f"`ray get-auth-token` into ~/.ray/auth_token (or RAY_AUTH_TOKEN_PATH)") from None
