@@ -12,7 +12,8 @@ SoftGym's ClothFold mirror measure (`app.sim.cloth_metrics`), normalised against
 the towel before that fold, >= MIN_FOLD_PERFORMANCE; the half that should stay put
 moved <= MAX_DRIFT_M; the layers rest on each other (< MAX_PASS_THROUGH of mirrored
 pairs with the moved node below its partner, median separation within
-LAYER_SEPARATION_M). With `carry_away`: the lowest node >= MIN_CARRY_HEIGHT_M above
+LAYER_SEPARATION_M); the record also says how far that half had moved after the
+pinch, the carry and the release (`fold1_drift_pinched_m`, ...). With `carry_away`: the lowest node >= MIN_CARRY_HEIGHT_M above
 the table, held (the pinch model's `holding`) by one gripper only.
 """
 import dataclasses
@@ -24,7 +25,7 @@ from app.behaviours import DetectTowel, MoveBothArms, MoveLinear, WaitSim
 from app.behaviours.fold import carry_and_lay, edge_fold
 from app.behaviours.in_hand import Do
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
-from app.sim.cloth_metrics import FoldMetrics, fold_metrics
+from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
 from app.scene import TableConfig
 from app.sim.towel import TowelConfig
 from app.task_api import Condition, Task, Verdict
@@ -41,6 +42,7 @@ MAX_PASS_THROUGH = 0.05
 LAYER_SEPARATION_M = (0.002, 0.025)
 MIN_CARRY_HEIGHT_M = 0.10
 ONE_HAND_CARRY_SPEED = 0.06     # one pinch drags two layers: at 0.12 it slid and pulled the towel 23 cm
+STAGES = ("pinched", "carried", "released")   # the towel is noted after each (drift by stage)
 FOLD_MARGIN_M = 0.003            # the cloth's collision margin: layers rest 2 x this apart (DESIGN §4)
 
 
@@ -106,7 +108,10 @@ class FoldTowel(Task):
         steps = [
             DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
             poke_and_pinch(scene, SIDES, grasp_of(first_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M),
-            carry_and_lay(scene, SIDES, first_fold, lift, release, name="fold in half"),
+            self._snapshot(scene, "fold 1 pinched"),
+            carry_and_lay(scene, SIDES, first_fold, lift, release, name="fold in half",
+                          after_carry=self._snapshot(scene, "fold 1 carried")),
+            self._snapshot(scene, "fold 1 released"),
             WaitSim("towel settles", scene.world, SETTLE_S),
             self._snapshot(scene, "fold 1"),
         ]
@@ -120,8 +125,10 @@ class FoldTowel(Task):
                 DetectTowel("look again", scene, key="folded_once"),
                 poke_and_pinch(scene, ("right",), grasp_of(second_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M,
                                name="pinch the right half"),
+                self._snapshot(scene, "fold 2 pinched"),
                 carry_and_lay(scene, ("right",), second_fold, lift, release, name="fold right onto left",
-                              speed=ONE_HAND_CARRY_SPEED),
+                              speed=ONE_HAND_CARRY_SPEED, after_carry=self._snapshot(scene, "fold 2 carried")),
+                self._snapshot(scene, "fold 2 released"),
                 WaitSim("towel settles again", scene.world, SETTLE_S),
                 self._snapshot(scene, "fold 2"),
             ]
@@ -153,6 +160,11 @@ class FoldTowel(Task):
                 continue
             m = fold_metrics(self.snapshots[key], self.snapshots[before], towel.triangles, towel.n, across, moving)
             metrics.update({f"{label}_{k}": v for k, v in m.as_dict().items()})
+            # Where the stationary half's drift came from: the poke, the carry, the release.
+            for stage in STAGES:
+                if f"{key} {stage}" in self.snapshots:
+                    metrics[f"{label}_drift_{stage}_m"] = stationary_drift(
+                        self.snapshots[f"{key} {stage}"], self.snapshots[before], towel.n, across, moving)
             checks.append(fold_passes(m))
         if c["carry_away"]:
             height = towel.lowest_node_height(scene.table_top_z)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from app.sim.cloth_metrics import fold_metrics, mirror_pairs
+from app.sim.cloth_metrics import fold_metrics, mirror_pairs, stationary_drift
 from app.sim.towel import grid_triangles
 
 N, SIZE = 10, 0.30
@@ -61,3 +61,11 @@ def test_a_grid_creased_on_a_node_line_scores_below_a_perfect_fold(n, expected):
     nodes[moving, 2] += 0.006
     m = fold_metrics(nodes, flat_nodes, grid_triangles(n), n)
     assert m.fold_performance == pytest.approx(expected, abs=0.002) and m.layer_pass_through == 0.0
+
+
+def test_drift_counts_only_the_half_that_should_stay():
+    moved_only = folded(0.006)                         # the moving half went everywhere, the other stayed
+    assert stationary_drift(moved_only, flat(), N) == 0.0
+    slid = flat() + np.array([0.02, 0.0, 0.0])          # the whole cloth slid 2 cm
+    assert stationary_drift(slid, flat(), N) == pytest.approx(0.02)
+    assert stationary_drift(slid, flat(), N, "rows", "high") == pytest.approx(0.02)

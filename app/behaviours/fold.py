@@ -77,10 +77,12 @@ def fold_arc(fold: EdgeFold, lift_m: float, release_height_m: float, points: int
 
 
 def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, release_height_m: float,
-                  name: str = "fold over", speed: float = CARRY_SPEED) -> py_trees.behaviour.Behaviour:
+                  name: str = "fold over", speed: float = CARRY_SPEED,
+                  after_carry: py_trees.behaviour.Behaviour | None = None) -> py_trees.behaviour.Behaviour:
     """Carry the pinched edge over the fold line (`fold_arc`), open the fingers and
     rise. `fold_for()` gives the EdgeFold when the carry starts (it may read what
-    perception found); `speed`: fraction of the arm's limits."""
+    perception found); `speed`: fraction of the arm's limits; `after_carry` runs
+    between the carry and the release (e.g. to note the towel's state)."""
     def arc():
         return fold_arc(fold_for(), lift_m, release_height_m)
 
@@ -93,6 +95,7 @@ def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, releas
     grippers = scene.grippers
     return py_trees.composites.Sequence(name, memory=True, children=[
         move("carry over", arc, speed),
+        *([after_carry] if after_carry is not None else []),
         each("let go", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         WaitSim("fingers open", scene.world, OPEN_WAIT_S),
         move("rise clear", (0.0, 0.0, RISE_AFTER_M), None),

@@ -72,18 +72,24 @@ def _inside_triangle(points, a, b, c) -> np.ndarray:
     return ~(negative & positive)
 
 
+def stationary_drift(nodes: np.ndarray, before: np.ndarray, n: int, across: str = "columns",
+                     moving: str = "low") -> float:
+    """Mean distance the half that should stay put has moved since `before` (m)."""
+    stationary = np.setdiff1d(np.arange(n * n), mirror_pairs(n, across, moving)[0])
+    return float(np.linalg.norm(nodes[stationary] - before[stationary], axis=1).mean())
+
+
 def fold_metrics(nodes: np.ndarray, flat_nodes: np.ndarray, triangles: np.ndarray, n: int,
                  across: str = "columns", moving: str = "low") -> FoldMetrics:
     """The fold of `nodes` against the same cloth lying flat as `flat_nodes`."""
     moved, partners = mirror_pairs(n, across, moving)
     error = float(np.linalg.norm(nodes[moved] - nodes[partners], axis=1).mean())
     flat_error = float(np.linalg.norm(flat_nodes[moved] - flat_nodes[partners], axis=1).mean())
-    stationary = np.setdiff1d(np.arange(n * n), moved)
     height = nodes[moved, 2] - nodes[partners, 2]
     return FoldMetrics(
         fold_error_m=error,
         fold_performance=1.0 - error / flat_error,
-        stationary_drift_m=float(np.linalg.norm(nodes[stationary] - flat_nodes[stationary], axis=1).mean()),
+        stationary_drift_m=stationary_drift(nodes, flat_nodes, n, across, moving),
         layer_pass_through=float(np.mean(height < 0.0)),
         layer_separation_m=float(np.median(height)),
         footprint_ratio=footprint_area(nodes, triangles) / footprint_area(flat_nodes, triangles))
