@@ -100,7 +100,9 @@ def test_trajectories_respect_velocity_acceleration_and_jerk_limits(wall_scene):
     scene, ps = wall_scene
     arms = [scene.arms["left"]]
     limits = arm_limits(arms)
-    path = plan(scene, ps, crossing_goal(scene)).path
+    # A roomy budget (the search stops when it has a path): at the default 2 s RRTConnect
+    # found none once, beside the suite and two other trials on 2 cores.
+    path = plan(scene, ps, crossing_goal(scene), time_budget_s=10.0).path
     for trajectory in (time_parametrise(path, limits), time_parametrise_path(np.linspace(path[0], path[-1], 40), limits)):
         dt = 1e-3
         t = np.arange(0, trajectory.duration, dt)
