@@ -13,8 +13,9 @@ the towel before that fold, >= MIN_FOLD_PERFORMANCE; the half that should stay p
 moved <= MAX_DRIFT_M; the layers rest on each other (< MAX_PASS_THROUGH of mirrored
 pairs with the moved node below its partner, median separation within
 LAYER_SEPARATION_M); the record also says how far that half had moved after the
-pinch, the carry and the release (`fold1_drift_pinched_m`, ...). With `carry_away`: the lowest node >= MIN_CARRY_HEIGHT_M above
-the table, held (the pinch model's `holding`) by one gripper only.
+pinch, the carry and the release (`fold1_drift_pinched_m`, ...). With `carry_away`:
+the lowest node >= MIN_CARRY_HEIGHT_M above the table, held (the pinch model's
+`holding`) by one gripper only.
 """
 import dataclasses
 
