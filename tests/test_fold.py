@@ -2,7 +2,9 @@
 import numpy as np
 import pytest
 
-from app.behaviours.fold import edge_fold, fold_arc
+from app.behaviours.fold import RISE_AFTER_M, edge_fold, fold_arc, rise_clear_offset
+from app.behaviours.pinch import pinch_pose
+from app.spatial import quat_to_matrix
 from app.sim.cloth_metrics import fold_metrics, mirror_pairs
 from app.sim.towel import grid_triangles
 from tasks.fold_towel import LAYER_SEPARATION_M, MAX_PASS_THROUGH, fold_passes
@@ -46,6 +48,27 @@ def _cloth(lift_m, drift_m=0.0, n=N):
     nodes[stationary] += [drift_m, 0.0, 0.0]
     nodes[moved] = nodes[partners] + [0.0, 0.0, lift_m]
     return fold_metrics(nodes, flat, grid_triangles(n), n)
+
+
+def test_the_open_fingers_rise_away_from_the_fold_line():
+    fold = edge_fold(SQUARE, (1.0, 0.0), {"left": 0.0}, inset_m=0.04)
+    up_and_away = rise_clear_offset(fold)
+    assert up_and_away[2] == pytest.approx(RISE_AFTER_M) and up_and_away[0] > 0.03 and abs(up_and_away[1]) < 1e-9
+
+
+@pytest.mark.parametrize("yaw_deg", [-8.0, -0.5, 0.5, 8.0])
+def test_grippers_at_an_edge_facing_the_robot_lean_the_same_way_whatever_the_towels_yaw(yaw_deg):
+    # The lean is along the edge; which way used to follow the sign of the towel's yaw.
+    inward = (np.cos(np.radians(yaw_deg)), np.sin(np.radians(yaw_deg)))
+    tool_axis = quat_to_matrix(pinch_pose((0.4, 0.0, 0.76), inward, 45.0, 0.06).orientation)[:, 2]
+    assert tool_axis[2] == pytest.approx(-np.cos(np.radians(45.0)))
+    assert tool_axis[1] < -0.6
+
+
+@pytest.mark.parametrize("inward", [(0.0, 1.0), (0.0, -1.0)])
+def test_grippers_at_a_side_edge_lean_away_from_the_robot(inward):
+    tool_axis = quat_to_matrix(pinch_pose((0.4, 0.0, 0.76), inward, 45.0, 0.06).orientation)[:, 2]
+    assert tool_axis[0] > 0.6
 
 
 def test_the_judge_passes_a_layer_resting_on_the_other_and_fails_merged_or_dragged_halves():

@@ -4,7 +4,8 @@ Geometry from the detected rectangle (`TowelDetection.corners_world`): the edge 
 moves is the one facing away from the fold's direction; its grasp points sit
 `inset_m` inside it, and each lands on its mirror image across the fold line (the
 rectangle's midline parallel to that edge). The carry is an arc over the fold line
-(`fold_arc`), timed as one motion; then the fingers open and rise clear.
+(`fold_arc`), timed as one motion; then the fingers open and rise clear, moving
+away from the fold line as they rise.
 """
 from __future__ import annotations
 
@@ -22,6 +23,10 @@ from app.behaviours.poke_pinch import each
 CARRY_SPEED = 0.12     # fraction of the arm's limits (0.06 folded no better, seeds 0-3; 0.2 worse)
 OPEN_WAIT_S = 0.5
 RISE_AFTER_M = 0.08
+# ...while moving away from the fold line. The open fingers stand in the loop the pinch
+# gathered; rising straight up dragged the half under it 0.7-3 cm back towards the crease
+# (build, seeds 0-9), rising 3 cm towards the crease more, away less (README, Folding).
+RISE_AWAY_M = 0.06
 ARC_POINTS = 12
 
 
@@ -76,6 +81,11 @@ def fold_arc(fold: EdgeFold, lift_m: float, release_height_m: float, points: int
     return np.column_stack([fold.inward[0] * horizontal, fold.inward[1] * horizontal, vertical])
 
 
+def rise_clear_offset(fold: EdgeFold) -> np.ndarray:
+    """Where the open fingers go after letting go: up, and away from the fold line."""
+    return np.append(fold.inward * RISE_AWAY_M, RISE_AFTER_M)
+
+
 def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, release_height_m: float,
                   name: str = "fold over", speed: float = CARRY_SPEED,
                   after_carry: py_trees.behaviour.Behaviour | None = None) -> py_trees.behaviour.Behaviour:
@@ -98,5 +108,5 @@ def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, releas
         *([after_carry] if after_carry is not None else []),
         each("let go", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         WaitSim("fingers open", scene.world, OPEN_WAIT_S),
-        move("rise clear", (0.0, 0.0, RISE_AFTER_M), None),
+        move("rise clear", lambda: rise_clear_offset(fold_for()), None),
     ])
