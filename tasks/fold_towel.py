@@ -127,8 +127,10 @@ class FoldTowel(Task):
                 poke_and_pinch(scene, ("right",), grasp_of(second_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M,
                                name="pinch the right half"),
                 self._snapshot(scene, "fold 2 pinched"),
+                # Rising straight up: moving on towards the left runs into the left arm.
                 carry_and_lay(scene, ("right",), second_fold, lift, release, name="fold right onto left",
-                              speed=ONE_HAND_CARRY_SPEED, after_carry=self._snapshot(scene, "fold 2 carried")),
+                              speed=ONE_HAND_CARRY_SPEED, after_carry=self._snapshot(scene, "fold 2 carried"),
+                              rise_away_m=0.0),
                 self._snapshot(scene, "fold 2 released"),
                 WaitSim("towel settles again", scene.world, SETTLE_S),
                 self._snapshot(scene, "fold 2"),

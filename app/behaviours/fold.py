@@ -81,18 +81,20 @@ def fold_arc(fold: EdgeFold, lift_m: float, release_height_m: float, points: int
     return np.column_stack([fold.inward[0] * horizontal, fold.inward[1] * horizontal, vertical])
 
 
-def rise_clear_offset(fold: EdgeFold) -> np.ndarray:
-    """Where the open fingers go after letting go: up, and away from the fold line."""
-    return np.append(fold.inward * RISE_AWAY_M, RISE_AFTER_M)
+def rise_clear_offset(fold: EdgeFold, away_m: float = RISE_AWAY_M) -> np.ndarray:
+    """Where the open fingers go after letting go: up, and `away_m` away from the fold line."""
+    return np.append(fold.inward * away_m, RISE_AFTER_M)
 
 
 def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, release_height_m: float,
                   name: str = "fold over", speed: float = CARRY_SPEED,
-                  after_carry: py_trees.behaviour.Behaviour | None = None) -> py_trees.behaviour.Behaviour:
+                  after_carry: py_trees.behaviour.Behaviour | None = None,
+                  rise_away_m: float = RISE_AWAY_M) -> py_trees.behaviour.Behaviour:
     """Carry the pinched edge over the fold line (`fold_arc`), open the fingers and
     rise. `fold_for()` gives the EdgeFold when the carry starts (it may read what
     perception found); `speed`: fraction of the arm's limits; `after_carry` runs
-    between the carry and the release (e.g. to note the towel's state)."""
+    between the carry and the release (e.g. to note the towel's state); `rise_away_m`:
+    how far the open fingers move away from the fold line as they rise."""
     def arc():
         return fold_arc(fold_for(), lift_m, release_height_m)
 
@@ -108,5 +110,9 @@ def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, releas
         *([after_carry] if after_carry is not None else []),
         each("let go", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         WaitSim("fingers open", scene.world, OPEN_WAIT_S),
-        move("rise clear", lambda: rise_clear_offset(fold_for()), None),
+        # Straight up where the arm cannot reach that far away (seen on one seed of 20).
+        py_trees.composites.Selector("rise clear", memory=True, children=[
+            move("rise up and away", lambda: rise_clear_offset(fold_for(), rise_away_m), None),
+            move("rise straight up", lambda: rise_clear_offset(fold_for(), 0.0), None),
+        ]) if rise_away_m else move("rise clear", lambda: rise_clear_offset(fold_for(), 0.0), None),
     ])
