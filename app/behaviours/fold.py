@@ -24,8 +24,8 @@ CARRY_SPEED = 0.12     # fraction of the arm's limits (0.06 folded no better, se
 OPEN_WAIT_S = 0.5
 RISE_AFTER_M = 0.08
 # ...while moving away from the fold line. The open fingers stand in the loop the pinch
-# gathered; rising straight up dragged the half under it 0.7-3 cm back towards the crease
-# (build, seeds 0-9), rising 3 cm towards the crease more, away less (README, Folding).
+# gathered; rising straight up dragged the half under it by up to 3 cm, mostly back towards
+# the crease (build, seeds 0-9), rising 3 cm towards the crease more, away less (README, Folding).
 RISE_AWAY_M = 0.06
 ARC_POINTS = 12
 
@@ -104,15 +104,19 @@ def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, releas
                                   speed_scale=speed_scale)
         return MoveLinear(label, scene, sides[0], offset, may_touch=("table",), speed_scale=speed_scale)
 
+    def rise_clear():
+        straight_up = move("rise straight up", lambda: rise_clear_offset(fold_for(), 0.0), None)
+        if not rise_away_m:
+            return straight_up
+        # Straight up where the arm cannot reach that far away (seen on one seed of 20).
+        return py_trees.composites.Selector("rise clear", memory=True, children=[
+            move("rise up and away", lambda: rise_clear_offset(fold_for(), rise_away_m), None), straight_up])
+
     grippers = scene.grippers
     return py_trees.composites.Sequence(name, memory=True, children=[
         move("carry over", arc, speed),
         *([after_carry] if after_carry is not None else []),
         each("let go", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         WaitSim("fingers open", scene.world, OPEN_WAIT_S),
-        # Straight up where the arm cannot reach that far away (seen on one seed of 20).
-        py_trees.composites.Selector("rise clear", memory=True, children=[
-            move("rise up and away", lambda: rise_clear_offset(fold_for(), rise_away_m), None),
-            move("rise straight up", lambda: rise_clear_offset(fold_for(), 0.0), None),
-        ]) if rise_away_m else move("rise clear", lambda: rise_clear_offset(fold_for(), 0.0), None),
+        rise_clear(),
     ])
