@@ -1,19 +1,28 @@
-"""Which physics engine runs the simulation, and a build of PyBullet that lets cloth
-layers rest on each other (`run.py engine`).
+"""Which physics engine runs the simulation, and a build of PyBullet whose cloth
+layers rest on each other and push each other by equal and opposite impulses
+(`run.py engine`).
 
-PyBullet 3.2.7 (the PyPI wheel) gives a cloth node no push from another cloth layer
-while the node touches a rigid body, nor the layer's face while that face does
-(Bullet's `btSoftBody::applyRepulsionForce`). Its deformable world touches cloth to
-rigid bodies through faces only, and a face near one marks all three of its nodes
-as touching it, so a folded towel's upper layer, which meets the table at the crease,
-loses its support there and sinks through the lower one, row after row (README
-Folding; `bench cloth_contact`). The build here changes that one line: the node gets
-its push whatever it touches; the face side is unchanged. Nothing else differs, so
-a towel without self-collision (pick_towel, pass_towel) simulates identically, and
-the wheel stays the default install: the build takes 4 minutes on an idle 2-core machine.
+PyBullet 3.2.7 (the PyPI wheel) resolves cloth-on-cloth contact with repulsion and
+friction impulses between a node and a face (`btSoftBody::applyRepulsionForce`), and
+skips a side that touches a rigid body ("constrained"), giving the other side twice
+the impulse instead. Its deformable world touches cloth to rigid bodies through faces
+only, and a face near one marks all three of its nodes as touching it, so:
+1. a folded towel's upper layer, which meets the table at the crease, gets no push
+   from the layer under it there and sinks through it, row after row (README Folding;
+   `bench cloth_contact`);
+2. where the lower layer touches the table, the upper layer's nodes take a doubled
+   impulse and the lower layer none: momentum is made from nothing, and a folded
+   towel left alone on the table slid on by itself, 11-27 cm in a few seconds
+   (README Folding, `fold_towel` seeds 6 and 16 of fold 1, fold 2 on seeds 0-3).
+The build changes two lines: neither side is ever skipped, and neither impulse
+doubled, so each contact's impulses sum to zero and the table's own contact (solved
+with friction, as for any cloth on it) takes the reaction. A towel without
+self-collision (pick_towel, pass_towel) has no cloth-on-cloth contact and simulates
+identically; the wheel stays the default install: the build takes 4 minutes on an
+idle 2-core machine.
 
-The build carries a local version label (`3.2.7+bhg6.cloth1`), which trial batches
-record (`batch.json`: `engine`) so that results from the two engines never mix.
+The build carries a local version label (`3.2.7+bhg6.cloth2`), which trial batches
+record (`batch.json`: `engine`) so that results from different engines never mix.
 """
 from __future__ import annotations
 
@@ -27,12 +36,16 @@ from pathlib import Path
 from app.cli_args import Parser, UsageError, writable_folder
 
 BASE_VERSION = "3.2.7"
-LABEL = "bhg6.cloth1"
+LABEL = "bhg6.cloth2"
 PATCHED_VERSION = f"{BASE_VERSION}+{LABEL}"
 HEADER = "src/BulletSoftBody/btSoftBody.h"
-ORIGINAL = "int face_penetration = 0, node_penetration = node->m_constrained;"
-PATCHED = ("int face_penetration = 0, node_penetration = 0;  "
-           "// bhg6: a node touching a rigid body still gets its push from the other layer")
+# (original line, replacement), each found exactly once in HEADER.
+EDITS = (
+    ("int face_penetration = 0, node_penetration = node->m_constrained;",
+     "int face_penetration = 0, node_penetration = 0;  // bhg6: a node touching a rigid body still takes its impulse"),
+    ("face_penetration |= face->m_n[i]->m_constrained;",
+     "face_penetration |= 0;  // bhg6: so does a face: equal and opposite, never doubled"),
+)
 SETUP_VERSION = f"version='{BASE_VERSION}',"
 
 
@@ -41,7 +54,7 @@ class EngineBuildError(Exception):
 
 
 def engine_version() -> str:
-    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth1' for our build."""
+    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth2' for our build."""
     try:
         return metadata.version("pybullet")
     except metadata.PackageNotFoundError:
@@ -56,15 +69,17 @@ def patch_source(root: Path) -> None:
     """Apply the change to an unpacked PyBullet source tree (and label its version).
     Refuses, naming the file, if the source is not the one the change was written for."""
     edits = []
-    for relative, old, new in ((HEADER, ORIGINAL, PATCHED), ("setup.py", SETUP_VERSION, f"version='{PATCHED_VERSION}',")):
+    for relative, changes in ((HEADER, EDITS), ("setup.py", ((SETUP_VERSION, f"version='{PATCHED_VERSION}',"),))):
         path = root / relative
         if not path.exists():
             raise EngineBuildError(f"{path} is missing: not a PyBullet {BASE_VERSION} source tree")
         text = path.read_text()
-        if text.count(old) != 1:
-            raise EngineBuildError(f"{path}: expected exactly one '{old}' (PyBullet {BASE_VERSION}); "
-                                   "the source differs, so nothing was changed")
-        edits.append((path, text.replace(old, new)))
+        for old, new in changes:
+            if text.count(old) != 1:
+                raise EngineBuildError(f"{path}: expected exactly one '{old}' (PyBullet {BASE_VERSION}); "
+                                       "the source differs, so nothing was changed")
+            text = text.replace(old, new)
+        edits.append((path, text))
     for path, text in edits:   # all checked first: never a half-patched tree
         path.write_text(text)
 
@@ -117,7 +132,7 @@ def restore_wheel() -> None:
 def engine_main(argv: list[str]) -> int:
     """`run.py engine status|build|restore`."""
     p = Parser(prog="run.py engine", description="Which PyBullet runs the simulation; build and install the one "
-               "whose cloth layers rest on each other (app/engine.py: one line of Bullet changed; ~4 min to "
+               "whose cloth layers rest on each other (app/engine.py: two lines of Bullet changed; ~4 min to "
                "compile on 2 cores), or go back to PyPI's wheel.")
     p.add_argument("action", choices=("status", "build", "restore"))
     p.add_argument("--wheel-dir", metavar="DIR", default="results/engine",

@@ -5,25 +5,30 @@ from app import engine
 from app.engine import EngineBuildError, patch_source
 
 
-def _tree(tmp_path, header_line=engine.ORIGINAL, setup_line=engine.SETUP_VERSION):
+ORIGINALS = tuple(old for old, _ in engine.EDITS)
+
+
+def _tree(tmp_path, header_lines=ORIGINALS, setup_line=engine.SETUP_VERSION):
     header = tmp_path / engine.HEADER
     header.parent.mkdir(parents=True)
-    header.write_text(f"void applyRepulsionForce() {{\n\t\t\t{header_line}\n\t\t\tfor (;;) {{}}\n}}\n")
+    body = "".join(f"\t\t\t{line}\n" for line in header_lines)
+    header.write_text(f"void applyRepulsionForce() {{\n{body}\t\t\tfor (;;) {{}}\n}}\n")
     (tmp_path / "setup.py").write_text(f"setup(\n    name='pybullet',\n    {setup_line}\n)\n")
     return header
 
 
-def test_the_patch_changes_the_one_line_and_labels_the_version(tmp_path):
+def test_the_patch_changes_the_two_lines_and_labels_the_version(tmp_path):
     header = _tree(tmp_path)
     patch_source(tmp_path)
     text = header.read_text()
-    assert engine.ORIGINAL not in text and "node_penetration = 0;" in text
-    assert text.count("\n") == 4   # one line replaced, nothing added
+    assert not any(old in text for old in ORIGINALS)
+    assert "node_penetration = 0;" in text and "face_penetration |= 0;" in text
+    assert text.count("\n") == 5   # two lines replaced, nothing added
     assert f"version='{engine.PATCHED_VERSION}'," in (tmp_path / "setup.py").read_text()
 
 
 def test_a_source_that_differs_is_refused_and_left_alone(tmp_path):
-    header = _tree(tmp_path, header_line="int node_penetration = node->m_constrained;")
+    header = _tree(tmp_path, header_lines=(ORIGINALS[0], "face_penetration |= face->m_constrained;"))
     before = header.read_text()
     with pytest.raises(EngineBuildError, match="source differs"):
         patch_source(tmp_path)

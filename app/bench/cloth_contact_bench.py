@@ -14,8 +14,10 @@ repulsion impulse that it does not apply between a node and a face that are both
 contact with a rigid body (and PyBullet always turns on face contact with rigid
 bodies), so once part of the upper layer touches the table, its neighbours lose their
 support one after another. A folded towel's upper layer always touches the table along
-the crease: that is why the fold judge fails real folds on PyPI's wheel (`run.py engine
-build` installs a PyBullet without the skip, on which the overhanging sheet rests too).
+the crease: that is why the fold judge fails real folds on PyPI's wheel. `run.py engine
+build` installs a PyBullet without the skip and without the doubled impulse (app/engine.py),
+on which the overhanging sheet rests too, ~4 mm up: the lower sheet now takes the reaction
+and is pressed ~0.5 mm deeper into the table's margin.
 Re-run after a PyBullet upgrade.
 """
 from __future__ import annotations
@@ -35,7 +37,10 @@ TOWEL = TowelConfig(self_collision=True, damping_all_directions=False, collision
 MARGIN_M = TOWEL.collision_margin_m
 NODE_MASS_KG = TOWEL.mass_kg / TOWEL.nodes_per_side ** 2
 START_GAP_M = 0.0065             # a little over two margins: starts just out of contact
-SUPPORTED_M = 0.004              # the upper sheet counts as held if its mean stays this far above
+# The upper sheet counts as held if its mean stays a margin above the lower one's: a sunk
+# sheet ends ~0 mm above it; a resting one 4-6.5 mm (two margins, less on the engine build,
+# whose lower sheet takes the reaction and is pressed into the table's margin).
+SUPPORTED_M = MARGIN_M
 
 
 def _sheet_obj(path: Path, nodes: int, z: float, offset: float) -> None:
