@@ -28,6 +28,9 @@ PRESS_M = 0.025             # tool centre below the detected surface: the nomina
 LIFT_M = 0.25               # a towel held at two edge midpoints hangs ~15 cm below them
 LIFT_SPREAD_M = 0.02
 LIFT_SPEED = 0.15
+# The sweep takes ~4 s, the close 1 s: the fingers go on moving in after the pinch formed.
+# 4x faster, the half that stays moved 2.7-3.8 cm at the pinch, not 1.0-1.6 (build, fold 2).
+SWEEP_SPEED = 0.05
 
 # side -> (point on the towel's surface, world; inward direction, xy: from the edge into the towel)
 GraspFor = Callable[[str], tuple[np.ndarray, np.ndarray]]
@@ -42,10 +45,16 @@ def each(name: str, sides, make) -> py_trees.behaviour.Behaviour:
 
 
 def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_angle_deg: float,
-                   press_m: Callable[[str], float], name: str = "poke and pinch") -> py_trees.behaviour.Behaviour:
+                   press_m: Callable[[str], float], name: str = "poke and pinch",
+                   sweep_m: float = 0.0) -> py_trees.behaviour.Behaviour:
     """The subtree for `sides` ("left", "right" or both): `grasp_for(side)` and
     `press_m(side)` (how far below the surface point the tool centre goes) are
-    called when the motions start, so they may read what perception found."""
+    called when the motions start, so they may read what perception found.
+    `sweep_m` (one side only): while the fingers close, the tool moves this far
+    inward, so that the inner fingertip stays where it pressed and the outer one
+    pushes the edge up into the pinch; closing in place, the inner fingertip drags
+    the cloth under it out towards the edge (README, Folding: the half that stays of
+    a two-layer stack moved 3.9-4.7 cm at the pinch, 2.3-3.1 cm of it that way)."""
     def pre_poke(side):
         point, inward = grasp_for(side)
         return pinch_pose(point, inward, approach_angle_deg, PRE_POKE_HEIGHT_M)
@@ -64,11 +73,21 @@ def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_
         poke = MoveLinear("poke", scene, side, lambda: poke_offset(side), may_touch=("table",),
                           speed_scale=POKE_SPEED)
     grippers = scene.grippers
+    closing = close_pinch(scene, sides)
+    if sweep_m:
+        if len(sides) != 1:
+            raise ValueError("sweep_m is for one gripper")
+        def inward_offset():
+            inward = np.asarray(grasp_for(sides[0])[1], dtype=float)
+            return (*(sweep_m * inward / np.linalg.norm(inward)), 0.0)
+        sweep = MoveLinear("sweep in", scene, sides[0], inward_offset, may_touch=("table",), speed_scale=SWEEP_SPEED)
+        closing[0] = py_trees.composites.Parallel("pinch, sweeping in", policy=ParallelPolicy.SuccessOnAll(),
+                                                  children=[closing[0], sweep])
     return py_trees.composites.Sequence(name, memory=True, children=[
         each("open to pinch", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         above,
         poke,
-        *close_pinch(scene, sides),
+        *closing,
     ])
 
 
