@@ -92,7 +92,7 @@ def folds():
     from app.trials.batch import run_jobs
     from app.trials.registry import TaskRef
     once = {"folds": 1, "carry_away": False}
-    jobs = [(1, once), (1, {**once, "release_height_mm": 100.0})]
+    jobs = [(1, once), (1, {**once, "release_height_mm": 100.0}), (6, once)]
     return run_jobs(TaskRef(name="fold_towel"), "fold_towel", jobs, workers=2)   # in job order
 
 
@@ -125,9 +125,22 @@ def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_res
 
 
 def test_letting_go_high_above_the_cloth_folds_worse(folds):
-    low, high = folds
+    low, high, _ = folds
     assert high.error is None
     assert high.metrics["fold1_fold_performance"] < low.metrics["fold1_fold_performance"] - 0.05
+
+
+def test_a_folded_towel_left_alone_stays_where_it_was_laid(folds):
+    # Seed 6 on the first engine build (`cloth1`, which doubled a cloth-cloth impulse on one
+    # side where the other side touched the table, and gave that side none): this fold
+    # (mirror 0.82) slid away by itself once the grippers had left, 11 cm by the end of
+    # their rise and 27.5 cm by the judging. Measured since: 1.5 / 1.4 cm on the build
+    # (impulses equal and opposite, app/engine.py), 1.7 / 1.7 cm on the wheel.
+    record = folds[2]
+    assert record.error is None, record.error
+    m = record.metrics
+    assert m["fold1_drift_released_m"] < 0.03
+    assert abs(m["fold1_stationary_drift_m"] - m["fold1_drift_released_m"]) < 0.01   # lying on the table, it stays
 
 
 def test_pybullet_holds_a_cloth_layer_on_another_until_part_of_it_touches_the_table():
