@@ -44,7 +44,7 @@ LAYER_SEPARATION_M = (0.002, 0.025)
 MIN_CARRY_HEIGHT_M = 0.10
 ONE_HAND_CARRY_SPEED = 0.06     # one pinch drags two layers: at 0.12 it slid and pulled the towel 23 cm
 SECOND_FOLD_SWEEP_M = 0.025     # the fold-2 pinch sweeps in as it closes (poke_and_pinch: less drag)
-SECOND_FOLD_LIFT_M = 0.12       # fold 2's arc: as high as it goes slack (half the carry; 8 cm folded worse)
+SECOND_FOLD_LIFT_M = 0.12       # fold_arc caps it at half the carry (10 cm), the highest slack arc; 8 cm folded worse
 STAGES = ("pinched", "carried", "released")   # the towel is noted after each (drift by stage)
 FOLD_MARGIN_M = 0.003            # the cloth's collision margin: layers rest 2 x this apart (DESIGN §4)
 
@@ -59,7 +59,8 @@ class FoldTowel(Task):
         Condition("grasp_spread_mm", 125.0, 40.0, 140.0, "mm",
                   doc="each grasp's distance from the middle of the edge that moves (125: 2.5 cm from the corners "
                       "of the 30 cm towel; 80 laid the edge between the grasps shorter, README Folding)"),
-        Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm", doc="height of the first fold's arc (the second's is as high as the cloth stays slack)"),
+        Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm",
+                  doc="height of the first fold's arc (the second's is as high as the cloth stays slack)"),
         Condition("release_height_mm", 0.0, 0.0, 150.0, "mm",
                   doc="the fingers open this far above the towel's surface (0: on the cloth)"),
         Condition("self_collision", True, doc="towel self-collision; off: its layers sink into each other"),

@@ -29,7 +29,8 @@ LIFT_M = 0.25               # a towel held at two edge midpoints hangs ~15 cm be
 LIFT_SPREAD_M = 0.02
 LIFT_SPEED = 0.15
 # The sweep takes ~4 s, the close 1 s: the fingers go on moving in after the pinch formed.
-# 4x faster, the half that stays moved 2.7-3.8 cm at the pinch, not 1.0-1.6 (build, fold 2).
+# Fold 2 on the build, seeds 0-3, the half that stays moved at the pinch: 1.0, 1.6, 5.3, 3.1
+# cm at this speed; 2.7-3.8 at 4x; 3.9-4.7 without a sweep.
 SWEEP_SPEED = 0.05
 
 # side -> (point on the towel's surface, world; inward direction, xy: from the edge into the towel)
