@@ -18,10 +18,9 @@ The build changes two lines: neither side is ever skipped, and neither impulse
 doubled, so each contact's impulses sum to zero and the table's own contact (solved
 with friction, as for any cloth on it) takes the reaction. It is not the only source:
 a two-layer stack touching only the table still slid 4-7 cm in 2 s after fold 2 (README
-Folding). A towel without
-self-collision (pick_towel, pass_towel) has no cloth-on-cloth contact and simulates
-identically; the wheel stays the default install: the build takes 4 minutes on an
-idle 2-core machine.
+Folding). A towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth
+contact and simulates identically; the wheel stays the default install: the build takes
+4 minutes on an idle 2-core machine.
 
 The build carries a local version label (`3.2.7+bhg6.cloth2`), which trial batches
 record (`batch.json`: `engine`) so that results from different engines never mix.

@@ -9,11 +9,10 @@ either as large as the lower one, so that a shifted one overhangs its edge, or o
 smaller (7 x 7), so that shifted by up to a cell it lies wholly over the lower one.
 Measured: aligned, or shifted but wholly over the lower sheet, the upper one rests about
 two collision margins up; shifted and overhanging, its edge falls onto the table and the
-whole sheet then sinks into the lower one. Bullet's cloth-on-cloth contact is a
-repulsion impulse that it does not apply between a node and a face that are both in
-contact with a rigid body (and PyBullet always turns on face contact with rigid
-bodies), so once part of the upper layer touches the table, its neighbours lose their
-support one after another. A folded towel's upper layer always touches the table along
+whole sheet then sinks into the lower one (PyPI's wheel). Bullet's cloth-on-cloth
+contact is a repulsion impulse that skips a side touching a rigid body (app/engine.py;
+PyBullet always turns on face contact with rigid bodies), so once part of the upper
+layer touches the table, its neighbours lose their support one after another. A folded towel's upper layer always touches the table along
 the crease: that is why the fold judge fails real folds on PyPI's wheel. `run.py engine
 build` installs a PyBullet without the skip and without the doubled impulse (app/engine.py),
 on which the overhanging sheet rests too, ~4 mm up: the lower sheet now takes the reaction
@@ -38,8 +37,8 @@ MARGIN_M = TOWEL.collision_margin_m
 NODE_MASS_KG = TOWEL.mass_kg / TOWEL.nodes_per_side ** 2
 START_GAP_M = 0.0065             # a little over two margins: starts just out of contact
 # The upper sheet counts as held if its mean stays a margin above the lower one's: a sunk
-# sheet ends ~0 mm above it; a resting one 4-6.5 mm (two margins, less on the engine build,
-# whose lower sheet takes the reaction and is pressed into the table's margin).
+# sheet ends ~0 mm above it; a resting one 3.7-6.5 mm (two margins on the wheel, less on the
+# engine build, whose lower sheet takes the reaction and is pressed into the table's margin).
 SUPPORTED_M = MARGIN_M
 
 
