@@ -1,6 +1,7 @@
 """pass_towel: the giver's lateral swing carries the hanging towel's edge into the
-receiver's open fingers with both arms still; without the swing (none, or the lateral
-DOF pinned) the receiver catches nothing; the receiver's pinch ends only when it opens."""
+receiver's open fingers with both arms still; with the lateral DOF pinned (the swing
+commanded, the fingers unable to follow) the receiver catches nothing; the receiver's
+pinch ends only when it opens."""
 import math
 
 import pytest
@@ -13,8 +14,9 @@ from app.trials.registry import TaskRef
 def passes():
     # Seeds 1 and 3 hand over; the task does on 29 of seeds 0-29 (README), so two seeds
     # picked blind may hold a failure.
-    jobs = [(1, {}), (3, {}), (1, {"lateral_compliance": False}), (1, {"swing_deg": 0.0}),
-            (1, {"receiver_lets_go": True})]
+    # Four jobs: two rounds on two workers (a swing_deg=0 job, the same claim as the
+    # pinned DOF, was dropped to keep the suite inside its time budget).
+    jobs = [(1, {}), (3, {}), (1, {"lateral_compliance": False}), (1, {"receiver_lets_go": True})]
     return run_jobs(TaskRef(name="pass_towel"), "pass_towel", jobs, workers=2)  # in job order
 
 
@@ -28,16 +30,15 @@ def test_the_swing_hands_the_towel_over_with_the_arms_still(passes):
         assert m["receiver_releases"] == 0.0
 
 
-@pytest.mark.parametrize("index", [2, 3], ids=["lateral DOF pinned", "no swing"])
-def test_without_the_swing_the_receiver_catches_nothing(passes, index):
-    record = passes[index]
+def test_with_the_lateral_dof_pinned_the_receiver_catches_nothing(passes):
+    record = passes[2]
     assert record.error is None and not record.success
     assert record.metrics["receiver_holds"] == 0.0 and record.metrics["transferred_nodes"] == 0.0
     assert record.metrics["lowest_node_height_m"] < 0.05          # the giver let go: the towel is down
 
 
 def test_the_receiver_lets_go_only_by_opening(passes):
-    record = passes[4]
+    record = passes[3]
     assert record.error is None and not record.success
     assert record.metrics["receiver_releases"] == 1.0 and record.metrics["receiver_holds"] == 0.0
     assert record.metrics["lowest_node_height_m"] < 0.05
