@@ -22,21 +22,28 @@ import dataclasses
 import numpy as np
 import py_trees
 
-from app.behaviours import DetectTowel, MoveBothArms, MoveLinear, WaitSim
+from app.behaviours import DetectTowel, MoveArmToPose, MoveBothArms, MoveLinear, WaitSim
 from app.behaviours.fold import carry_and_lay, edge_fold
 from app.behaviours.in_hand import Do
+from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
 from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
 from app.scene import TableConfig
 from app.sim.towel import TowelConfig
 from app.task_api import Condition, Task, Verdict
+from app.spatial import Pose
 from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config
 
 SIDES = ("left", "right")
 INSET_M = 0.04
 GATHERED_M = 0.02               # cloth the pinch folds between its pads no longer reaches the fold (tuned: 0 and 0.05 scored lower)
 SETTLE_S = 1.5                   # the cloth comes to rest before it is judged or seen again
-CARRY_LIFT_M = 0.30             # straight up: a sideways carry ran the wrist into a singularity
+# The carry-away: straight up this far, the pinch's tilt kept (a sideways carry ran the wrist
+# into a singularity), then planned in joint space up to the condition `carry_height_mm`. A
+# towel held by one point hangs up to ~40 cm (its layers open): lifted straight up 30 cm, seeds
+# 0-3 (folds=1) hung 0.2-2.5 cm above the table; straight up 45-55 cm met no IK or a
+# singularity on some seeds.
+CARRY_CLEAR_M = 0.15
 MIN_FOLD_PERFORMANCE = 0.8
 MAX_DRIFT_M = 0.03
 MAX_PASS_THROUGH = 0.05
@@ -61,6 +68,8 @@ class FoldTowel(Task):
                       "of the 30 cm towel; 80 laid the edge between the grasps shorter, README Folding)"),
         Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm",
                   doc="height of the first fold's arc (the second's is as high as the cloth stays slack)"),
+        Condition("carry_height_mm", 500.0, 200.0, 650.0, "mm",
+                  doc="the carry-away lifts the pinch this high above the table (the towel hangs below it)"),
         Condition("release_height_mm", 0.0, 0.0, 150.0, "mm",
                   doc="the fingers open this far above the towel's surface (0: on the cloth)"),
         Condition("self_collision", True, doc="towel self-collision; off: its layers sink into each other"),
@@ -144,8 +153,10 @@ class FoldTowel(Task):
                 DetectTowel("find the folded towel", scene, key="folded"),
                 poke_and_pinch(scene, ("left",), lambda side: board.folded.grasp(side), APPROACH_ANGLE_DEG,
                                lambda side: PRESS_M, name="pinch the folded towel"),
-                MoveLinear("carry away", scene, "left", (0.0, 0.0, CARRY_LIFT_M), may_touch=("table",),
+                MoveLinear("lift clear", scene, "left", (0.0, 0.0, CARRY_CLEAR_M), may_touch=("table",),
                            speed_scale=0.15),
+                MoveArmToPose("carry away", scene, "left", frame="tcp", speed_scale=0.15, target=lambda: hold_up_pose(
+                    board.folded.grasp("left"), scene.table_top_z, c["carry_height_mm"] / 1000)),
                 WaitSim("hold up", scene.world, 1.0),
             ]
         return py_trees.composites.Sequence("fold towel", memory=True, children=steps)
@@ -179,6 +190,14 @@ class FoldTowel(Task):
             metrics["holders"] = len(holders)
             checks.append(height >= MIN_CARRY_HEIGHT_M and len(holders) == 1)
         return Verdict(all(checks), metrics)
+
+
+def hold_up_pose(grasp, table_top_z: float, height_m: float) -> Pose:
+    """Where the carry-away ends: `height_m` above the table over the grasp point, the
+    gripper tilted as at the pinch (pointing straight down, the left arm reaches only 45 cm
+    up at x = 0.55 m; tilted, 65 cm)."""
+    point, inward = grasp
+    return pinch_pose((point[0], point[1], table_top_z), inward, APPROACH_ANGLE_DEG, height_m)
 
 
 def fold_passes(m: FoldMetrics) -> bool:

@@ -7,7 +7,7 @@ from app.behaviours.pinch import pinch_pose
 from app.spatial import quat_to_matrix
 from app.sim.cloth_metrics import fold_metrics, mirror_pairs
 from app.sim.towel import grid_triangles
-from tasks.fold_towel import LAYER_SEPARATION_M, MAX_PASS_THROUGH, fold_passes
+from tasks.fold_towel import LAYER_SEPARATION_M, MAX_PASS_THROUGH, MIN_CARRY_HEIGHT_M, fold_passes
 
 N, SIZE = 10, 0.30
 SQUARE = np.array([[0.30, -0.15, 0.76], [0.60, -0.15, 0.76], [0.60, 0.15, 0.76], [0.30, 0.15, 0.76]])
@@ -92,7 +92,9 @@ def folds():
     from app.trials.batch import run_jobs
     from app.trials.registry import TaskRef
     once = {"folds": 1, "carry_away": False}
-    jobs = [(1, once), (1, {**once, "release_height_mm": 100.0}), (6, once)]
+    # Jobs 0 and 2 go on to the carry-away (judged after fold 1 is: its metrics are unchanged).
+    jobs = [(1, {**once, "carry_away": True}), (1, {**once, "release_height_mm": 100.0}),
+            (6, {**once, "carry_away": True, "carry_height_mm": 300.0})]
     return run_jobs(TaskRef(name="fold_towel"), "fold_towel", jobs, workers=2)   # in job order
 
 
@@ -113,6 +115,7 @@ def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_res
     # judge's layer check catches it. This project's engine build (`run.py engine build`)
     # keeps them apart, and there this fold passes the judge: measured seed 1, none through,
     # 7.7 mm apart, mirror 0.816, drift 1.8 cm (the wheel: 14% through, mirror 0.814).
+    # This trial's success includes its carry-away (which holds on both: next test).
     from app.engine import cloth_layers_patched
     record = folds[0]
     m = record.metrics
@@ -141,6 +144,18 @@ def test_a_folded_towel_left_alone_stays_where_it_was_laid(folds):
     m = record.metrics
     assert m["fold1_drift_released_m"] < 0.03
     assert abs(m["fold1_stationary_drift_m"] - m["fold1_drift_released_m"]) < 0.01   # lying on the table, it stays
+
+
+def test_the_carry_away_holds_the_towel_clear_only_when_lifted_above_its_hanging_length(folds):
+    # One gripper holds the folded towel by one point; its layers open and it hangs ~35 cm
+    # below the pinch. Measured, seed 1 lifted to 50 cm: lowest node 16.2 cm (build), 25.1
+    # (wheel); seed 6 lifted to 30 cm: 4.9 / 0.3 cm, still held (the judge wants >= 10 cm).
+    held, low = folds[0], folds[2]
+    for record in (held, low):
+        assert record.error is None, record.error
+        assert record.metrics["holders"] == 1
+    assert held.metrics["lowest_node_height_m"] >= MIN_CARRY_HEIGHT_M
+    assert low.metrics["lowest_node_height_m"] < MIN_CARRY_HEIGHT_M and not low.success
 
 
 def test_pybullet_holds_a_cloth_layer_on_another_until_part_of_it_touches_the_table():
