@@ -27,11 +27,11 @@ from app.behaviours.fold import carry_and_lay, edge_fold
 from app.behaviours.in_hand import Do
 from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
-from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
 from app.scene import TableConfig
+from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
 from app.sim.towel import TowelConfig
-from app.task_api import Condition, Task, Verdict
 from app.spatial import Pose
+from app.task_api import Condition, Task, Verdict
 from app.task_api.towel_scene import CAMERA_NOISE, towel_pose_conditions, towel_scene_config
 
 SIDES = ("left", "right")
@@ -40,9 +40,9 @@ GATHERED_M = 0.02               # cloth the pinch folds between its pads no long
 SETTLE_S = 1.5                   # the cloth comes to rest before it is judged or seen again
 # The carry-away: straight up this far, the pinch's tilt kept (a sideways carry ran the wrist
 # into a singularity), then planned in joint space up to the condition `carry_height_mm`. A
-# towel held by one point hangs up to ~40 cm (its layers open): lifted straight up 30 cm, seeds
-# 0-3 (folds=1) hung 0.2-2.5 cm above the table; straight up 45-55 cm met no IK or a
-# singularity on some seeds.
+# towel held by one point hangs 26-39 cm below it (its layers open; folds=1, seeds 0-9 at 50
+# cm): lifted straight up 30 cm, seeds 0-3 hung 0.2-2.5 cm above the table; straight up 45-55
+# cm met no IK or a singularity on some seeds.
 CARRY_CLEAR_M = 0.15
 MIN_FOLD_PERFORMANCE = 0.8
 MAX_DRIFT_M = 0.03

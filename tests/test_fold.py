@@ -147,7 +147,7 @@ def test_a_folded_towel_left_alone_stays_where_it_was_laid(folds):
 
 
 def test_the_carry_away_holds_the_towel_clear_only_when_lifted_above_its_hanging_length(folds):
-    # One gripper holds the folded towel by one point; its layers open and it hangs ~35 cm
+    # One gripper holds the folded towel by one point; its layers open and it hangs 26-39 cm
     # below the pinch. Measured, seed 1 lifted to 50 cm: lowest node 16.2 cm (build), 25.1
     # (wheel); seed 6 lifted to 30 cm: 4.9 / 0.3 cm, still held (the judge wants >= 10 cm).
     held, low = folds[0], folds[2]
