@@ -179,3 +179,15 @@ def test_pybullet_holds_a_cloth_layer_on_another_until_part_of_it_touches_the_ta
         assert overhanging["held"] and 3.5 < overhanging["separation_mm"] < 4.5
     else:         # 0.0 mm: sunk
         assert not overhanging["held"] and overhanging["lowest_upper_node_mm"] < 3.0
+
+
+def test_a_weaker_cloth_repulsion_lets_a_layer_sink_into_the_one_under_it():
+    # TowelConfig.repulsion_stiffness reaches the engine: at a tenth of PyBullet's default
+    # (0.05 N/m) the upper sheet sinks (measured 0.0 mm apart on the wheel, 1.6 on the build),
+    # at the default it rests (5.7 / 4.8 mm).
+    import dataclasses
+    from app.bench.cloth_contact_bench import TOWEL, probe
+    weak = probe(0.0, material=dataclasses.replace(TOWEL, repulsion_stiffness=0.05))
+    default = probe(0.0)
+    assert default["held"] and not weak["held"]
+    assert weak["separation_mm"] < default["separation_mm"] - 2.5

@@ -55,9 +55,10 @@ def _heights(cid: int, body: int) -> np.ndarray:
     return np.asarray(nodes)[:, 2]
 
 
-def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True) -> dict:
+def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True, material: TowelConfig = TOWEL) -> dict:
     """`overhang`: the upper sheet as large as the lower one (shifted, it overhangs the
-    lower one's edge); otherwise one node smaller (wholly over it for offsets up to a cell)."""
+    lower one's edge); otherwise one node smaller (wholly over it for offsets up to a cell).
+    `material`: the sheets' cloth (the fold task's by default)."""
     upper_nodes = NODES if overhang else NODES - 1
     cid = p.connect(p.DIRECT)
     try:
@@ -75,7 +76,7 @@ def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True) -> dict:
                 _sheet_obj(path, nodes, z, offset)
                 sheets.append(p.loadSoftBody(str(path), basePosition=[0, 0, 0], scale=1,
                                              mass=NODE_MASS_KG * nodes * nodes, physicsClientId=cid,
-                                             **cloth_material(TOWEL)))
+                                             **cloth_material(material)))
         for _ in range(int(seconds * HZ)):
             p.stepSimulation(physicsClientId=cid)
         lower, upper = (_heights(cid, body) for body in sheets)

@@ -29,6 +29,7 @@ class TowelConfig:
     spring_damping: float = 0.1
     friction: float = 0.5
     collision_margin_m: float = 0.005
+    repulsion_stiffness: float = 0.5   # cloth-on-cloth push per metre of overlap: PyBullet's default (README Folding)
     # Folding needs both (DESIGN §4): without self-collision folded halves sink into
     # each other; with damping in all directions the cloth slides as one sheet.
     self_collision: bool = False
@@ -92,7 +93,7 @@ def cloth_material(config: TowelConfig) -> dict:
     return dict(useNeoHookean=0, useBendingSprings=1, useMassSpring=1, springElasticStiffness=c.spring_stiffness,
                 springDampingStiffness=c.spring_damping, springDampingAllDirections=int(c.damping_all_directions),
                 useSelfCollision=int(c.self_collision), frictionCoeff=c.friction, useFaceContact=1,
-                collisionMargin=c.collision_margin_m)
+                collisionMargin=c.collision_margin_m, repulsionStiffness=c.repulsion_stiffness)
 
 
 class Towel:
