@@ -12,11 +12,13 @@ two collision margins up; shifted and overhanging, its edge falls onto the table
 whole sheet then sinks into the lower one (PyPI's wheel). Bullet's cloth-on-cloth
 contact is a repulsion impulse that skips a side touching a rigid body (app/engine.py;
 PyBullet always turns on face contact with rigid bodies), so once part of the upper
-layer touches the table, its neighbours lose their support one after another. A folded towel's upper layer always touches the table along
-the crease: that is why the fold judge fails real folds on PyPI's wheel. `run.py engine
-build` installs a PyBullet without the skip and without the doubled impulse (app/engine.py),
-on which the overhanging sheet rests too, ~4 mm up: the lower sheet now takes the reaction
-and is pressed ~0.5 mm deeper into the table's margin.
+layer touches the table, its neighbours lose their support one after another. A folded
+towel's upper layer always touches the table along the crease: that is why the fold
+judge fails real folds on PyPI's wheel. `run.py engine build` installs a PyBullet
+without the skip and without the doubled impulse (app/engine.py), on which the
+overhanging sheet rests too, ~4 mm up: the lower sheet now takes the reaction and is
+pressed ~0.5 mm deeper into the table's margin. `probe(material=...)` takes any cloth
+(e.g. a weaker repulsion: tests/test_fold.py).
 Re-run after a PyBullet upgrade.
 """
 from __future__ import annotations
