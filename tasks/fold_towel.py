@@ -13,9 +13,10 @@ the towel before that fold, >= MIN_FOLD_PERFORMANCE; the half that should stay p
 moved <= MAX_DRIFT_M; the layers rest on each other (< MAX_PASS_THROUGH of mirrored
 pairs with the moved node below its partner, median separation within
 LAYER_SEPARATION_M); the record also says how far that half had moved after the
-pinch, the carry and the release (`fold1_drift_pinched_m`, ...). With `carry_away`:
-the lowest node >= MIN_CARRY_HEIGHT_M above the table, held (the pinch model's
-`holding`) by one gripper only.
+pinch, the carry and the release (`fold1_drift_pinched_m`, ...) and how many grippers
+held the towel after the pinch (`fold1_pinch_holders`). With `carry_away`: the lowest
+node >= MIN_CARRY_HEIGHT_M above the table, held (the pinch model's `holding`) by one
+gripper only.
 """
 import dataclasses
 
@@ -91,9 +92,13 @@ class FoldTowel(Task):
 
     def setup(self, ctx):
         self.snapshots = {"flat": ctx.scene.towel.node_positions()}
+        self.holders = {}   # snapshot key -> grippers holding the towel then (the pinch model)
 
     def _snapshot(self, scene, key):
-        return Do(f"note the towel ({key})", lambda: self.snapshots.__setitem__(key, scene.towel.node_positions()))
+        def note():
+            self.snapshots[key] = scene.towel.node_positions()
+            self.holders[key] = sum(scene.towel_grasp.holding(side) for side in SIDES)
+        return Do(f"note the towel ({key})", note)
 
     def build_tree(self, ctx):
         scene, c = ctx.scene, ctx.conditions
@@ -182,6 +187,9 @@ class FoldTowel(Task):
                 if f"{key} {stage}" in self.snapshots:
                     metrics[f"{label}_drift_{stage}_m"] = stationary_drift(
                         self.snapshots[f"{key} {stage}"], self.snapshots[before], towel.n, across, moving)
+            # A pinch that closed on nothing leaves a fold with nothing to carry.
+            if f"{key} pinched" in self.holders:
+                metrics[f"{label}_pinch_holders"] = self.holders[f"{key} pinched"]
             checks.append(fold_passes(m))
         if c["carry_away"]:
             height = towel.lowest_node_height(scene.table_top_z)

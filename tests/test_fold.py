@@ -107,6 +107,7 @@ def test_the_two_gripper_fold_lays_the_near_half_over_the_far_one(folds):
     # The drift by stage: the poke already drags the towel along the edge, the way both
     # grippers' fingers lean (measured on the build, seeds 0-9: 2.8-3.5 cm of the 3 cm allowed).
     assert 0.01 < m["fold1_drift_pinched_m"] < 0.05
+    assert m["fold1_pinch_holders"] == 2 and "fold2_pinch_holders" not in m
     assert {"fold1_drift_carried_m", "fold1_drift_released_m"} <= set(m)
 
 
