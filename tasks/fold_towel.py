@@ -92,12 +92,12 @@ class FoldTowel(Task):
 
     def setup(self, ctx):
         self.snapshots = {"flat": ctx.scene.towel.node_positions()}
-        self.holders = {}   # snapshot key -> grippers holding the towel then (the pinch model)
+        self.held_at = {}   # snapshot key -> how many grippers held the towel then
 
     def _snapshot(self, scene, key):
         def note():
             self.snapshots[key] = scene.towel.node_positions()
-            self.holders[key] = sum(scene.towel_grasp.holding(side) for side in SIDES)
+            self.held_at[key] = len(holders(scene))
         return Do(f"note the towel ({key})", note)
 
     def build_tree(self, ctx):
@@ -188,16 +188,21 @@ class FoldTowel(Task):
                     metrics[f"{label}_drift_{stage}_m"] = stationary_drift(
                         self.snapshots[f"{key} {stage}"], self.snapshots[before], towel.n, across, moving)
             # A pinch that closed on nothing leaves a fold with nothing to carry.
-            if f"{key} pinched" in self.holders:
-                metrics[f"{label}_pinch_holders"] = self.holders[f"{key} pinched"]
+            if f"{key} pinched" in self.held_at:
+                metrics[f"{label}_pinch_holders"] = self.held_at[f"{key} pinched"]
             checks.append(fold_passes(m))
         if c["carry_away"]:
             height = towel.lowest_node_height(scene.table_top_z)
-            holders = [side for side in SIDES if scene.towel_grasp.holding(side)]
+            held_by = holders(scene)
             metrics["lowest_node_height_m"] = height
-            metrics["holders"] = len(holders)
-            checks.append(height >= MIN_CARRY_HEIGHT_M and len(holders) == 1)
+            metrics["holders"] = len(held_by)
+            checks.append(height >= MIN_CARRY_HEIGHT_M and len(held_by) == 1)
         return Verdict(all(checks), metrics)
+
+
+def holders(scene) -> list[str]:
+    """The grippers holding the towel now (the pinch model's `holding`: simulator state)."""
+    return [side for side in SIDES if scene.towel_grasp.holding(side)]
 
 
 def hold_up_pose(grasp, table_top_z: float, height_m: float) -> Pose:
