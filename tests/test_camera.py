@@ -49,3 +49,17 @@ def test_depth_noise_is_seeded(world):
     b = RGBDCamera(world.cid, config, np.random.default_rng(5)).capture().depth_m
     c = RGBDCamera(world.cid, config, np.random.default_rng(6)).capture().depth_m
     assert np.array_equal(a, b) and not np.array_equal(a, c)
+
+
+def test_a_watching_frame_leaves_the_other_frames_noise_unchanged(world):
+    # Grasp checks (app.behaviours.grip_check) take frames of their own: adding one must
+    # not change what the next detection frame sees, or a check would change outcomes.
+    config = CameraConfig(depth_noise_std_m=0.011)
+    plain = RGBDCamera(world.cid, config, np.random.default_rng(5), np.random.default_rng(9))
+    watched = RGBDCamera(world.cid, config, np.random.default_rng(5), np.random.default_rng(9))
+    plain.capture()
+    watched.capture()
+    check = watched.capture(watching=True).depth_m
+    after_plain, after_watch = plain.capture().depth_m, watched.capture().depth_m
+    assert np.array_equal(after_plain, after_watch)
+    assert not np.array_equal(check, after_watch)

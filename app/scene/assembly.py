@@ -177,7 +177,7 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
     """`rng` seeds every sensor in the scene (camera depth noise, pressure sensors)."""
     cid = world.cid
     rng = rng if rng is not None else np.random.default_rng(0)
-    camera_rng, board_rng = rng.spawn(2)
+    camera_rng, board_rng, watch_rng = rng.spawn(3)   # spawn(3) keeps spawn(2)'s first two
     floor = _box_body(cid, [((3.0, 3.0, 0.01), (0.0, 0.0, -0.01))], (0.85, 0.85, 0.85, 1.0))
     table = _build_table(cid, config.table)
     torso = _build_torso(cid, config)
@@ -201,7 +201,7 @@ def build_scene(world: World, config: SceneConfig = SceneConfig(),
     if config.gripper is not None:
         system = GripperSystem(world, {name: arm.body for name, arm in arms.items()}, config.gripper, board_rng)
         grippers = system.grippers
-    camera = RGBDCamera(cid, config.camera, camera_rng)
+    camera = RGBDCamera(cid, config.camera, camera_rng, watch_rng)
     scene = Scene(world, config, floor, table, torso, arms, grippers, camera, home)
     camera.before_capture.append(scene.prepare_render)
     if world.config.gui:

@@ -40,10 +40,14 @@ class RGBDFrame:
 
 
 class RGBDCamera:
-    def __init__(self, cid: int, config: CameraConfig = CameraConfig(), rng: np.random.Generator | None = None):
+    def __init__(self, cid: int, config: CameraConfig = CameraConfig(), rng: np.random.Generator | None = None,
+                 watch_rng: np.random.Generator | None = None):
         self.cid = cid
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng(0)
+        # Frames that watch a motion (is the towel in the fingers?) draw their noise from a
+        # stream of their own: adding or removing a check never changes what the others see.
+        self.watch_rng = watch_rng if watch_rng is not None else np.random.default_rng(1)
         c = config
         self._view = p.computeViewMatrix(c.position, c.target, c.up)
         self._projection = p.computeProjectionMatrixFOV(c.vertical_fov_deg, c.width / c.height, c.near_m, c.far_m)
@@ -60,7 +64,7 @@ class RGBDCamera:
         return np.linalg.inv(cv_from_gl @ gl_from_world)
 
     @timed("perception")
-    def capture(self) -> RGBDFrame:
+    def capture(self, watching: bool = False) -> RGBDFrame:
         c = self.config
         for hook in self.before_capture:
             hook()
@@ -71,7 +75,8 @@ class RGBDCamera:
         d = np.asarray(depth_buffer, dtype=np.float64).reshape(c.height, c.width)
         depth = c.far_m * c.near_m / (c.far_m - (c.far_m - c.near_m) * d)
         if c.depth_noise_std_m > 0:
-            depth = depth + self.rng.normal(0.0, c.depth_noise_std_m, depth.shape)
+            rng = self.watch_rng if watching else self.rng
+            depth = depth + rng.normal(0.0, c.depth_noise_std_m, depth.shape)
         seg = np.asarray(seg, dtype=np.int32).reshape(c.height, c.width)
         return RGBDFrame(rgb, depth.astype(np.float32), seg, self.intrinsics.copy(), self.world_from_camera.copy())
 
