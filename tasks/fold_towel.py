@@ -5,7 +5,10 @@ nearest the robot (`app.behaviours.poke_pinch`), carry it in an arc over the far
 edge and lay it there (`app.behaviours.fold`), open and rise (Fig. 11 b-d). With
 `folds=2` the camera looks again and the right gripper moves the right half onto
 the left (step e). With `carry_away` the camera looks once more and the left
-gripper picks the folded towel and carries it away (step f).
+gripper picks the folded towel and carries it away (step f). Fold 1's pinches and
+the carry-away's are checked by the head camera once the fingers are off the table
+(`app.behaviours.grip_check`); a miss is let go and tried once more, and a second miss
+fails the trial.
 
 Judged from simulator state (the towel's nodes), each fold after the towel settled:
 SoftGym's ClothFold mirror measure (`app.sim.cloth_metrics`), normalised against
@@ -14,7 +17,8 @@ moved <= MAX_DRIFT_M; the layers rest on each other (< MAX_PASS_THROUGH of mirro
 pairs with the moved node below its partner, median separation within
 LAYER_SEPARATION_M); the record also says how far that half had moved after the
 pinch, the carry and the release (`fold1_drift_pinched_m`, ...) and how many grippers
-held the towel after the pinch (`fold1_pinch_holders`). With `carry_away`: the lowest
+held the towel after the pinch (`fold1_pinch_holders`) and how many pinches were tried
+(`fold1_tries`, `carry_tries`). With `carry_away`: the lowest
 node >= MIN_CARRY_HEIGHT_M above the table, held (the pinch model's `holding`) by one
 gripper only.
 """
@@ -25,6 +29,7 @@ import py_trees
 
 from app.behaviours import DetectTowel, MoveArmToPose, MoveBothArms, MoveLinear, WaitSim
 from app.behaviours.fold import carry_and_lay, edge_fold
+from app.behaviours.grip_check import SeeTowelInGrip, count_tries, let_go_and_clear, try_again
 from app.behaviours.in_hand import Do
 from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
@@ -80,7 +85,7 @@ class FoldTowel(Task):
                   "was dragged away on seed 2)"),
         CAMERA_NOISE,
     )
-    time_limit_s = 90.0
+    time_limit_s = 120.0   # the pipeline takes ~67 s simulated; a second try at a pinch ~15 s more
 
     def scene_config(self, c):
         # Folding needs self-collision and damping along the springs only; a table the
@@ -93,6 +98,7 @@ class FoldTowel(Task):
     def setup(self, ctx):
         self.snapshots = {"flat": ctx.scene.towel.node_positions()}
         self.held_at = {}   # snapshot key -> how many grippers held the towel then
+        self.tries = {}     # "fold1" | "carry" -> pinches tried (a miss the camera sees is tried again)
 
     def _snapshot(self, scene, key):
         def note():
@@ -123,12 +129,27 @@ class FoldTowel(Task):
                 return fold.grasps[side], fold.inward
             return grasp
 
+        # Fold 1's pinches and the carry-away's are checked by the head camera once the
+        # fingers are off the table; a miss lets go (fold 1: back where the edge was taken
+        # first, so a gripper that held lays its corner down), clears the way and tries once
+        # more, looking again first. Fold 2's is not checked: the right arm hides the towel
+        # then (app/perception/grip_check.py), so a miss there carries on, as before.
+        watches = []   # fold 1's, one per try: a retry puts a held edge back where that try took it
+
+        def fold_1(k):
+            watches.append(SeeTowelInGrip("see towel in the grip", scene, SIDES, at_peak=True))
+            return [
+                count_tries(self.tries, "fold1"),
+                DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir if k == 0 else None),
+                poke_and_pinch(scene, SIDES, grasp_of(first_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M),
+                self._snapshot(scene, "fold 1 pinched"),
+                carry_and_lay(scene, SIDES, first_fold, lift, release, name="fold in half",
+                              after_carry=self._snapshot(scene, "fold 1 carried"), watch=watches[k]),
+            ]
         steps = [
-            DetectTowel("detect towel", scene, debug_dir=ctx.debug_dir),
-            poke_and_pinch(scene, SIDES, grasp_of(first_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M),
-            self._snapshot(scene, "fold 1 pinched"),
-            carry_and_lay(scene, SIDES, first_fold, lift, release, name="fold in half",
-                          after_carry=self._snapshot(scene, "fold 1 carried")),
+            try_again("fold in half", fold_1,
+                      lambda k: [let_go_and_clear(scene, SIDES, SIDES, put_back=watches[k - 1],
+                                                  put_back_height_m=PRESS_M)]),
             self._snapshot(scene, "fold 1 released"),
             WaitSim("towel settles", scene.world, SETTLE_S),
             self._snapshot(scene, "fold 1"),
@@ -137,6 +158,17 @@ class FoldTowel(Task):
         # other arm's way (one gripper left over the towel blocks the next fold).
         def clear_the_way(label):
             return MoveBothArms(label, scene, {side: scene.home[side] for side in SIDES})
+
+        def pick_folded(k):
+            return [
+                count_tries(self.tries, "carry"),
+                DetectTowel("find the folded towel", scene, key="folded"),
+                poke_and_pinch(scene, ("left",), lambda side: board.folded.grasp(side), APPROACH_ANGLE_DEG,
+                               lambda side: PRESS_M, name="pinch the folded towel"),
+                MoveLinear("lift clear", scene, "left", (0.0, 0.0, CARRY_CLEAR_M), may_touch=("table",),
+                           speed_scale=0.15),
+                SeeTowelInGrip("see towel in the grip", scene, ("left",)),
+            ]
         if c["folds"] == 2:
             steps += [
                 clear_the_way("arms back"),
@@ -155,11 +187,8 @@ class FoldTowel(Task):
         if c["carry_away"]:
             steps += [
                 clear_the_way("arms back again"),
-                DetectTowel("find the folded towel", scene, key="folded"),
-                poke_and_pinch(scene, ("left",), lambda side: board.folded.grasp(side), APPROACH_ANGLE_DEG,
-                               lambda side: PRESS_M, name="pinch the folded towel"),
-                MoveLinear("lift clear", scene, "left", (0.0, 0.0, CARRY_CLEAR_M), may_touch=("table",),
-                           speed_scale=0.15),
+                try_again("pick the folded towel", pick_folded,
+                          lambda k: [let_go_and_clear(scene, ("left",), SIDES)]),
                 MoveArmToPose("carry away", scene, "left", frame="tcp", speed_scale=0.15, target=lambda: hold_up_pose(
                     board.folded.grasp("left"), scene.table_top_z, c["carry_height_mm"] / 1000)),
                 WaitSim("hold up", scene.world, 1.0),
@@ -176,6 +205,11 @@ class FoldTowel(Task):
         if c["folds"] == 2:
             stages.append(("fold 2", "fold 1", axis_2, "fold2"))
         for key, before, (across, moving), label in stages:
+            if label in self.tries:
+                metrics[f"{label}_tries"] = self.tries[label]
+            # A pinch that closed on nothing leaves a fold with nothing to carry.
+            if f"{key} pinched" in self.held_at:
+                metrics[f"{label}_pinch_holders"] = self.held_at[f"{key} pinched"]
             if key not in self.snapshots:
                 metrics[f"{label}_done"] = 0.0
                 checks.append(False)
@@ -187,15 +221,13 @@ class FoldTowel(Task):
                 if f"{key} {stage}" in self.snapshots:
                     metrics[f"{label}_drift_{stage}_m"] = stationary_drift(
                         self.snapshots[f"{key} {stage}"], self.snapshots[before], towel.n, across, moving)
-            # A pinch that closed on nothing leaves a fold with nothing to carry.
-            if f"{key} pinched" in self.held_at:
-                metrics[f"{label}_pinch_holders"] = self.held_at[f"{key} pinched"]
             checks.append(fold_passes(m))
         if c["carry_away"]:
             height = towel.lowest_node_height(scene.table_top_z)
             held_by = holders(scene)
             metrics["lowest_node_height_m"] = height
             metrics["holders"] = len(held_by)
+            metrics["carry_tries"] = self.tries.get("carry", 0)
             checks.append(height >= MIN_CARRY_HEIGHT_M and len(held_by) == 1)
         return Verdict(all(checks), metrics)
 

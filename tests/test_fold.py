@@ -108,7 +108,25 @@ def test_the_two_gripper_fold_lays_the_near_half_over_the_far_one(folds):
     # grippers' fingers lean (measured on the build, seeds 0-9: 2.8-3.5 cm of the 3 cm allowed).
     assert 0.01 < m["fold1_drift_pinched_m"] < 0.05
     assert m["fold1_pinch_holders"] == 2 and "fold2_pinch_holders" not in m
+    assert m["fold1_tries"] == 1   # the head camera saw the towel in both grippers: no second try
     assert {"fold1_drift_carried_m", "fold1_drift_released_m"} <= set(m)
+
+
+def test_a_pinch_that_holds_nothing_is_seen_tried_again_and_then_given_up():
+    # Closed fingers lift nothing: with a pinch rule no towel can meet, the head camera sees
+    # no towel at either gripper at the top of the carry; the grippers let go, the arms clear
+    # the way, the camera looks again and the fold is tried once more, then the task fails.
+    import dataclasses
+    from app.gripper.layer_pinch import PinchRule
+    from app.trials.registry import TaskRef
+    from app.trials.runner import run_trial
+    record = run_trial(TaskRef(name="fold_towel"), 1, {"folds": 1, "carry_away": False},
+                       scene_patch=lambda config: dataclasses.replace(config, pinch_rule=PinchRule(min_rays=10**6)))
+    assert record.error is None, record.error
+    m = record.metrics
+    assert m["fold1_tries"] == 2 and m["fold1_pinch_holders"] == 0
+    assert record.status == "failure" and "sees no towel at the left and right gripper" in record.detail
+    assert m["fold1_done"] == 0.0 and not record.success   # the fold never finished
 
 
 def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_rest_on_the_build(folds):

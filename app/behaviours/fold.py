@@ -15,6 +15,7 @@ import numpy as np
 import py_trees
 
 from app.behaviours.arm_motion import MoveBothLinear, MoveLinear
+from app.behaviours.grip_check import watched
 from app.behaviours.gripper_commands import SetGripperMode
 from app.behaviours.perception import WaitSim
 from app.behaviours.pinch import PINCH_OPEN
@@ -89,12 +90,14 @@ def rise_clear_offset(fold: EdgeFold, away_m: float = RISE_AWAY_M) -> np.ndarray
 def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, release_height_m: float,
                   name: str = "fold over", speed: float = CARRY_SPEED,
                   after_carry: py_trees.behaviour.Behaviour | None = None,
-                  rise_away_m: float = RISE_AWAY_M) -> py_trees.behaviour.Behaviour:
+                  rise_away_m: float = RISE_AWAY_M,
+                  watch: py_trees.behaviour.Behaviour | None = None) -> py_trees.behaviour.Behaviour:
     """Carry the pinched edge over the fold line (`fold_arc`), open the fingers and
     rise. `fold_for()` gives the EdgeFold when the carry starts (it may read what
     perception found); `speed`: fraction of the arm's limits; `after_carry` runs
     between the carry and the release (e.g. to note the towel's state); `rise_away_m`:
-    how far the open fingers move away from the fold line as they rise."""
+    how far the open fingers move away from the fold line as they rise; `watch` runs
+    beside the carry and stops it by failing (`grip_check.SeeTowelInGrip`)."""
     def arc():
         return fold_arc(fold_for(), lift_m, release_height_m)
 
@@ -113,8 +116,9 @@ def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, releas
             move("rise up and away", lambda: rise_clear_offset(fold_for(), rise_away_m), None), straight_up])
 
     grippers = scene.grippers
+    carry = move("carry over", arc, speed)
     return py_trees.composites.Sequence(name, memory=True, children=[
-        move("carry over", arc, speed),
+        carry if watch is None else watched(carry, watch),
         *([after_carry] if after_carry is not None else []),
         each("let go", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         WaitSim("fingers open", scene.world, OPEN_WAIT_S),

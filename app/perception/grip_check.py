@@ -1,0 +1,52 @@
+"""Is the towel in a gripper's fingers? The head camera's answer, as a robot would check.
+
+A pinch that closed on nothing lifts nothing: raised off the table, empty fingers have
+no cloth at them, while a held towel hangs from them. So the check counts the towel's
+pixels (the detection's blue mask), deprojected with their depth, that lie within
+`radius_m` of the tool centre seen from above, at least `min_height_m` above the table
+and no more than `below_tcp_m` below the tool centre (cloth hanging from the fingers,
+not a heap the fingers stand over); `min_pixels` of them mean "held". The BHG-6 senses
+only its chamber pressures (paper §III-A-c), which read the same whether the pads met or
+closed on a layer, so the robot's check is visual. Noisy depth (11 mm) scatters a flat
+towel's pixels by about that much: `min_height_m` stays several noise widths above it.
+
+What it cannot see it cannot check: measured on the engine build, at the top of fold
+1's carry (tool centres 7 cm above the table) a holding gripper had 111-155 such pixels
+and an empty one 0; lifted 13-15 cm with the towel, 266-278. At the top of fold 2's
+carry the right arm hides the whole towel from the head camera (no towel pixel within
+20 cm of the tool centre, holding or not), and just after the pinch a crumpled stack
+under empty fingers stands as high as a held layer (seeds 0 and 7).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from app.profiling import timed
+from app.sim.camera import RGBDFrame, deproject
+from app.perception.towel_detection import HSV_HIGH, HSV_LOW
+
+
+@dataclass(frozen=True)
+class GripView:
+    pixels: int        # towel pixels near the tool centre and above the height threshold
+    held: bool
+
+
+@timed("perception")
+def towel_at_grip(frame: RGBDFrame, tcp_world, table_top_z: float, radius_m: float = 0.05,
+                  min_height_m: float = 0.04, below_tcp_m: float = 0.05, min_pixels: int = 20) -> GripView:
+    """What the frame shows at a gripper whose tool centre is at `tcp_world`."""
+    tcp = np.asarray(tcp_world, dtype=float)
+    hsv = cv2.cvtColor(cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR), cv2.COLOR_BGR2HSV)
+    mask = cv2.inRange(hsv, HSV_LOW, HSV_HIGH)
+    pixels = np.column_stack(np.nonzero(mask)[::-1]).astype(float)
+    if not len(pixels):
+        return GripView(0, False)
+    points = deproject(frame, pixels)
+    near = np.linalg.norm(points[:, :2] - tcp[:2], axis=1) < radius_m
+    floor = max(table_top_z + min_height_m, tcp[2] - below_tcp_m)
+    count = int(np.count_nonzero(near & (points[:, 2] >= floor)))
+    return GripView(count, count >= min_pixels)
