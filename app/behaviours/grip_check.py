@@ -39,6 +39,7 @@ class SeeTowelInGrip(py_trees.behaviour.Behaviour):
         self.scene, self.sides, self.at_peak = scene, sides, at_peak
         self.views: dict = {}
         self.start_tcp: dict[str, np.ndarray] = {}   # where each tool centre was when the watch began
+        self.missed = False                          # it looked and saw no towel at some gripper
         self._top: dict[str, float] = {}
 
     def _tcp(self) -> dict[str, np.ndarray]:
@@ -46,6 +47,7 @@ class SeeTowelInGrip(py_trees.behaviour.Behaviour):
 
     def initialise(self) -> None:
         self.feedback_message = ""
+        self.missed = False
         self.start_tcp = self._tcp()
         self._top = {s: float(p[2]) for s, p in self.start_tcp.items()}
 
@@ -62,6 +64,7 @@ class SeeTowelInGrip(py_trees.behaviour.Behaviour):
                       for s in self.sides}
         missing = [s for s, view in self.views.items() if not view.held]
         if missing:
+            self.missed = True
             self.feedback_message = f"the head camera sees no towel at the {' and '.join(missing)} gripper"
             return Status.FAILURE
         return Status.SUCCESS
@@ -77,11 +80,12 @@ def watched(motion: py_trees.behaviour.Behaviour, check: SeeTowelInGrip) -> py_t
 def let_go_and_clear(scene, sides: tuple[str, ...], every_side: tuple[str, ...],
                      put_back: SeeTowelInGrip | None = None, put_back_height_m: float = 0.0,
                      rise_m: float = 0.08) -> py_trees.behaviour.Behaviour:
-    """After a missed grasp: the arms of `sides` stop where they are; with `put_back`
-    (the check that failed, watching the motion) they first return to where that motion
+    """After a failed try: the arms of `sides` stop where they are; if `put_back` (the
+    check watching the try's motion) saw a miss, they first return to where that motion
     began, `put_back_height_m` higher, so that a gripper that did hold lays its cloth
-    back where it took it from; the fingers open, rise `rise_m`, and every arm goes back
-    to its start posture (out of the camera's view for the next look)."""
+    back where it took it from (a try that failed some other way is not undone); the
+    fingers open, rise `rise_m`, and every arm goes back to its start posture (out of
+    the camera's view for the next look)."""
     def stop():
         for s in sides:
             arm = scene.arms[s]
@@ -98,7 +102,8 @@ def let_go_and_clear(scene, sides: tuple[str, ...], every_side: tuple[str, ...],
 
     steps = [Do("stop the arms", stop)]
     if put_back is not None:
-        steps.append(move("put it back", back))
+        steps.append(py_trees.composites.Selector("put it back if the check saw a miss", memory=True, children=[
+            Check("no miss seen", lambda: not put_back.missed), move("put it back", back)]))
     return py_trees.composites.Sequence("let go and clear the way", memory=True, children=[
         *steps,
         each("open", sides, lambda s: SetGripperMode(f"open {s}", scene.grippers[s], PINCH_OPEN)),
@@ -118,6 +123,17 @@ def try_again(name: str, attempt: Callable[[int], list], before_retry: Callable[
         steps = (before_retry(k) if k else []) + attempt(k)
         children.append(py_trees.composites.Sequence(f"{name}: try {k + 1}", memory=True, children=steps))
     return py_trees.composites.Selector(name, memory=True, children=children)
+
+
+class Check(py_trees.behaviour.Behaviour):
+    """SUCCESS if `predicate()` holds now, else FAILURE."""
+
+    def __init__(self, name: str, predicate: Callable[[], bool]):
+        super().__init__(name)
+        self.predicate = predicate
+
+    def update(self) -> Status:
+        return Status.SUCCESS if self.predicate() else Status.FAILURE
 
 
 def count_tries(counter: dict, key: str) -> Do:
