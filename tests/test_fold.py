@@ -173,6 +173,9 @@ def test_the_carry_away_holds_the_towel_clear_only_when_lifted_above_its_hanging
     for record in (held, low):
         assert record.error is None, record.error
         assert record.metrics["holders"] == 1
+        # Held, the towel is never let go for a second try, even where the left arm hides
+        # it from the camera after the lift (seed 1, measured on the build: 0 pixels seen).
+        assert record.metrics["carry_tries"] == 1
     assert held.metrics["lowest_node_height_m"] >= MIN_CARRY_HEIGHT_M
     assert low.metrics["lowest_node_height_m"] < MIN_CARRY_HEIGHT_M and not low.success
 

@@ -39,6 +39,19 @@ def test_a_heap_under_empty_fingers_held_high_is_not_a_grasp():
     assert towel_at_grip(frame, (0.0, 0.0, TABLE_Z + 0.09), TABLE_Z, min_pixels=10).held
 
 
+def test_a_view_hidden_by_the_arm_is_no_evidence_of_a_miss():
+    # Empty fingers 10 cm up over a flat towel: seen, and a miss. The same with something
+    # grey 50 cm below the camera, over the fingers (the robot's own arm): not seen.
+    tcp = (0.0, 0.0, TABLE_Z + 0.10)
+    flat = towel_at_grip(_frame_looking_down(0.006), tcp, TABLE_Z, min_pixels=10)
+    assert flat.seen and not flat.held
+    hidden = _frame_looking_down(0.006)
+    hidden.rgb[40:60, 40:60] = 128
+    hidden.depth_m[40:60, 40:60] = 0.5
+    view = towel_at_grip(hidden, tcp, TABLE_Z, min_pixels=10)
+    assert not view.seen and not view.held
+
+
 def test_cloth_beside_the_gripper_is_not_in_it():
     tcp = (0.20, 0.0, TABLE_Z + 0.10)
     assert not towel_at_grip(_frame_looking_down(0.08), tcp, TABLE_Z, min_pixels=10).held

@@ -28,8 +28,8 @@ PEAK_DROP_M = 0.002
 
 
 class SeeTowelInGrip(py_trees.behaviour.Behaviour):
-    """SUCCESS if the head camera sees towel at every gripper of `sides`, FAILURE naming
-    those where it sees none. `at_peak`: RUNNING until the tool centres have risen
+    """FAILURE naming the grippers of `sides` where the head camera sees the space under
+    the fingers and no towel there, else SUCCESS (`views` says what it saw). `at_peak`: RUNNING until the tool centres have risen
     `PEAK_MIN_RISE_M` and begun to come down (the top of a carry's arc, where a held
     edge hangs from the fingers and a missed one lies on the table), then look; run it
     beside the motion (`watched`). Otherwise it looks at once."""
@@ -62,7 +62,8 @@ class SeeTowelInGrip(py_trees.behaviour.Behaviour):
         frame = self.scene.camera.capture(watching=True)
         self.views = {s: towel_at_grip(frame, self.scene.arms[s].tcp_pose().position, self.scene.table_top_z)
                       for s in self.sides}
-        missing = [s for s, view in self.views.items() if not view.held]
+        # Hidden by the robot's own arm, an empty view proves nothing: carry on.
+        missing = [s for s, view in self.views.items() if not view.held and view.seen]
         if missing:
             self.missed = True
             self.feedback_message = f"the head camera sees no towel at the {' and '.join(missing)} gripper"
