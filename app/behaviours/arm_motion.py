@@ -257,3 +257,11 @@ class MoveBothLinear(MoveLinear):
         ArmMotion.__init__(self, name, scene, list(offsets), settings, speed_scale)
         self._offsets = dict(offsets)
         self.may_touch, self.step_m = may_touch, step_m
+
+
+def move_linear(label: str, scene, sides, offset_of, **kwargs) -> MoveLinear:
+    """`offset_of(side)` (called when the motion starts) for each of `sides`: one arm's
+    MoveLinear, or both arms' MoveBothLinear (checked and timed together)."""
+    if len(sides) == 1:
+        return MoveLinear(label, scene, sides[0], lambda: offset_of(sides[0]), **kwargs)
+    return MoveBothLinear(label, scene, {s: (lambda s=s: offset_of(s)) for s in sides}, **kwargs)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import py_trees
 
-from app.behaviours.arm_motion import MoveBothLinear, MoveLinear
+from app.behaviours.arm_motion import move_linear
 from app.behaviours.grip_check import watched
 from app.behaviours.gripper_commands import SetGripperMode
 from app.behaviours.perception import WaitSim
@@ -102,10 +102,7 @@ def carry_and_lay(scene, sides: tuple[str, ...], fold_for, lift_m: float, releas
         return fold_arc(fold_for(), lift_m, release_height_m)
 
     def move(label, offset, speed_scale):
-        if len(sides) == 2:
-            return MoveBothLinear(label, scene, {s: offset for s in sides}, may_touch=("table",),
-                                  speed_scale=speed_scale)
-        return MoveLinear(label, scene, sides[0], offset, may_touch=("table",), speed_scale=speed_scale)
+        return move_linear(label, scene, sides, lambda side: offset(), may_touch=("table",), speed_scale=speed_scale)
 
     def rise_clear():
         straight_up = move("rise straight up", lambda: rise_clear_offset(fold_for(), 0.0), None)

@@ -15,7 +15,7 @@ import numpy as np
 import py_trees
 from py_trees.common import ParallelPolicy, Status
 
-from app.behaviours.arm_motion import MoveBothArms, MoveBothLinear, MoveLinear
+from app.behaviours.arm_motion import MoveBothArms, move_linear
 from app.behaviours.gripper_commands import SetGripperMode
 from app.behaviours.in_hand import Do
 from app.behaviours.perception import WaitSim
@@ -29,10 +29,11 @@ PEAK_DROP_M = 0.002
 
 class SeeTowelInGrip(py_trees.behaviour.Behaviour):
     """FAILURE naming the grippers of `sides` where the head camera sees the space under
-    the fingers and no towel there, else SUCCESS (`views` says what it saw). `at_peak`: RUNNING until the tool centres have risen
-    `PEAK_MIN_RISE_M` and begun to come down (the top of a carry's arc, where a held
-    edge hangs from the fingers and a missed one lies on the table), then look; run it
-    beside the motion (`watched`). Otherwise it looks at once."""
+    the fingers and no towel there, else SUCCESS (`views` says what it saw). `at_peak`:
+    RUNNING until the tool centres have risen `PEAK_MIN_RISE_M` and begun to come down
+    (the top of a carry's arc, where a held edge hangs from the fingers and a missed one
+    lies on the table), then look; run it beside the motion (`watched`). Otherwise it
+    looks at once."""
 
     def __init__(self, name: str, scene, sides: tuple[str, ...], at_peak: bool = False):
         super().__init__(name)
@@ -92,24 +93,20 @@ def let_go_and_clear(scene, sides: tuple[str, ...], every_side: tuple[str, ...],
             arm = scene.arms[s]
             arm.command(arm.target)   # no velocity feed-forward left over from the stopped motion
 
-    def move(label, offset):
-        if len(sides) == 2:
-            return MoveBothLinear(label, scene, {s: (lambda s=s: offset(s)) for s in sides}, may_touch=("table",))
-        return MoveLinear(label, scene, sides[0], lambda: offset(sides[0]), may_touch=("table",))
-
     def back(side):
         start = put_back.start_tcp[side] + (0.0, 0.0, put_back_height_m)
         return tuple(start - np.array(scene.arms[side].tcp_pose().position))
 
     steps = [Do("stop the arms", stop)]
     if put_back is not None:
+        put = move_linear("put it back", scene, sides, back, may_touch=("table",))
         steps.append(py_trees.composites.Selector("put it back if the check saw a miss", memory=True, children=[
-            Check("no miss seen", lambda: not put_back.missed), move("put it back", back)]))
+            Check("no miss seen", lambda: not put_back.missed), put]))
     return py_trees.composites.Sequence("let go and clear the way", memory=True, children=[
         *steps,
         each("open", sides, lambda s: SetGripperMode(f"open {s}", scene.grippers[s], PINCH_OPEN)),
         WaitSim("fingers open", scene.world, 0.5),
-        move("rise", lambda s: (0.0, 0.0, rise_m)),
+        move_linear("rise", scene, sides, lambda s: (0.0, 0.0, rise_m), may_touch=("table",)),
         MoveBothArms("arms back", scene, {s: scene.home[s] for s in every_side}),
     ])
 

@@ -14,7 +14,7 @@ import numpy as np
 import py_trees
 from py_trees.common import ParallelPolicy
 
-from app.behaviours.arm_motion import MoveArmToPose, MoveBothArms, MoveBothLinear, MoveLinear
+from app.behaviours.arm_motion import MoveArmToPose, MoveBothArms, MoveBothLinear, MoveLinear, move_linear
 from app.behaviours.gripper_commands import RampAbAd, SetGripperMode
 from app.behaviours.perception import WaitSim
 from app.behaviours.pinch import (PINCH_CLOSE_S, PINCH_CLOSED, PINCH_OPEN, PINCH_SETTLE_S, PINCH_SQUEEZE,
@@ -66,13 +66,9 @@ def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_
 
     if len(sides) == 2:
         above = MoveBothArms("pre-poke", scene, {s: (lambda s=s: pre_poke(s)) for s in sides}, frame="tcp")
-        poke = MoveBothLinear("poke", scene, {s: (lambda s=s: poke_offset(s)) for s in sides},
-                              may_touch=("table",), speed_scale=POKE_SPEED)
     else:
-        side = sides[0]
-        above = MoveArmToPose("pre-poke", scene, side, lambda: pre_poke(side), frame="tcp")
-        poke = MoveLinear("poke", scene, side, lambda: poke_offset(side), may_touch=("table",),
-                          speed_scale=POKE_SPEED)
+        above = MoveArmToPose("pre-poke", scene, sides[0], lambda: pre_poke(sides[0]), frame="tcp")
+    poke = move_linear("poke", scene, sides, poke_offset, may_touch=("table",), speed_scale=POKE_SPEED)
     grippers = scene.grippers
     closing = close_pinch(scene, sides)
     if sweep_m:

@@ -24,12 +24,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from app.profiling import timed
 from app.sim.camera import RGBDFrame, deproject
-from app.perception.towel_detection import HSV_HIGH, HSV_LOW
+from app.perception.towel_detection import towel_mask
 
 
 @dataclass(frozen=True)
@@ -44,8 +43,7 @@ def towel_at_grip(frame: RGBDFrame, tcp_world, table_top_z: float, radius_m: flo
                   min_height_m: float = 0.04, below_tcp_m: float = 0.05, min_pixels: int = 20) -> GripView:
     """What the frame shows at a gripper whose tool centre is at `tcp_world`."""
     tcp = np.asarray(tcp_world, dtype=float)
-    hsv = cv2.cvtColor(cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR), cv2.COLOR_BGR2HSV)
-    mask = cv2.inRange(hsv, HSV_LOW, HSV_HIGH)
+    mask = towel_mask(frame)
     count = 0
     pixels = np.column_stack(np.nonzero(mask)[::-1]).astype(float)
     if len(pixels):

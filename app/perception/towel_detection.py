@@ -42,15 +42,19 @@ class TowelDetection:
         return point, point[:2] - self.edge_midpoints_world[side][:2]
 
 
+def towel_mask(frame: RGBDFrame) -> np.ndarray:
+    """255 where a pixel has the towel's blue (HSV_LOW-HSV_HIGH), else 0."""
+    bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)
+    return cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), HSV_LOW, HSV_HIGH)
+
+
 GRASP_INSET_M = 0.04  # grasp points lie this far inside the towel from its edge midpoints
 
 
 @timed("perception")
 def detect_towel(frame: RGBDFrame, inset_m: float = GRASP_INSET_M, keep_images: bool = False) -> TowelDetection | None:
     """None when no towel is in view."""
-    bgr = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR)
-    mask = cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), HSV_LOW, HSV_HIGH)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    mask = cv2.morphologyEx(towel_mask(frame), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask)
     if count < 2:
         return None
@@ -82,7 +86,7 @@ def detect_towel(frame: RGBDFrame, inset_m: float = GRASP_INSET_M, keep_images: 
     detection = TowelDetection(edge, grasp, rectangle, midpoints_px, corners_world)
     if keep_images:
         corners_px = np.array([_project(frame, np.array([*c, surface_z])) for c in corners])
-        detection.images = _step_images(bgr, mask, roi, edges, corners_px,
+        detection.images = _step_images(cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR), mask, roi, edges, corners_px,
                                         [midpoints_px["left"], midpoints_px["right"]], frame)
     return detection
 
