@@ -33,6 +33,7 @@ from app.behaviours.grip_check import SeeTowelInGrip, count_tries, let_go_and_cl
 from app.behaviours.in_hand import Do
 from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
+from app.gripper.layer_pinch import PinchRule
 from app.scene import TableConfig
 from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
 from app.sim.towel import TowelConfig
@@ -59,6 +60,7 @@ ONE_HAND_CARRY_SPEED = 0.06     # one pinch drags two layers: at 0.12 it slid an
 SECOND_FOLD_SWEEP_M = 0.025     # the fold-2 pinch sweeps in as it closes (poke_and_pinch: less drag)
 SECOND_FOLD_LIFT_M = 0.12       # fold_arc caps it at half the carry (10 cm), the highest slack arc; 8 cm folded worse
 STAGES = ("pinched", "carried", "released")   # the towel is noted after each (drift by stage)
+PINCH_STALL_SPEED_M_S = 0.03    # pads closing freely move ~0.18 m/s; a two-ply stack slows them below 0.06
 FOLD_MARGIN_M = 0.003            # the cloth's collision margin: layers rest 2 x this apart (DESIGN §4)
 
 
@@ -79,6 +81,9 @@ class FoldTowel(Task):
         Condition("release_height_mm", 0.0, 0.0, 150.0, "mm",
                   doc="the fingers open this far above the towel's surface (0: on the cloth)"),
         Condition("self_collision", True, doc="towel self-collision; off: its layers sink into each other"),
+        Condition("pinch_when_stopped", True, doc="a pinch also forms where a stack of plies has stopped the "
+                  "closing pads (`PinchRule.stall_speed_m_s`); off: only within one ply's 10 mm, and fold 2's "
+                  "pinch misses the two-ply strip on 2 of 10 seeds"),
         Condition("towel_nodes", 10, 6, 26, doc="nodes per side of the towel's grid (16 with towel_stiffness=25 "
                   "folds the shape better but still fails the layer check, README Folding; ~2.7x the wall time)"),
         Condition("towel_stiffness", 40.0, 10.0, 80.0, doc="the towel's spring stiffness (a 16 x 16 towel at 40 "
@@ -93,7 +98,8 @@ class FoldTowel(Task):
         towel = TowelConfig(self_collision=c["self_collision"], damping_all_directions=False,
                             collision_margin_m=FOLD_MARGIN_M, nodes_per_side=c["towel_nodes"],
                             spring_stiffness=c["towel_stiffness"])
-        return towel_scene_config(c, towel, table=dataclasses.replace(TableConfig(), friction=1.0))
+        rule = PinchRule(stall_speed_m_s=PINCH_STALL_SPEED_M_S if c["pinch_when_stopped"] else 0.0)
+        return towel_scene_config(c, towel, table=dataclasses.replace(TableConfig(), friction=1.0), pinch_rule=rule)
 
     def setup(self, ctx):
         self.snapshots = {"flat": ctx.scene.towel.node_positions()}

@@ -6,7 +6,7 @@ import pybullet as p
 import pytest
 
 from app.experiments.common import STAND_POSE
-from app.gripper.layer_pinch import LayerPinch
+from app.gripper.layer_pinch import LayerPinch, PinchRule
 from app.gripper.modes import AbAd, Open
 from app.gripper.stand import mount_on_stands
 from app.sim.towel import Towel, TowelConfig
@@ -18,7 +18,7 @@ CLOSE = AbAd(root_flexion_deg=60, tip_deg=-5)   # pads meet near the tips
 
 
 class Rig:
-    def __init__(self, stands_y=(0.0,), towel_offset_y=0.0, towel_mass_kg=TowelConfig().mass_kg):
+    def __init__(self, stands_y=(0.0,), towel_offset_y=0.0, towel_mass_kg=TowelConfig().mass_kg, rule=PinchRule()):
         self.world = World()
         cid = self.world.cid
         poses = {f"g{i}": Pose((0.0, y, STAND_POSE.position[2]), STAND_POSE.orientation)
@@ -39,7 +39,7 @@ class Rig:
         self.top_z = float(nodes[:, 2].max())
         floor = p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=[1, 1, 0.01], physicsClientId=cid),
                                   -1, [0, 0, -0.5], physicsClientId=cid)
-        self.pinch = LayerPinch(self.towel, self.grippers, floor)
+        self.pinch = LayerPinch(self.towel, self.grippers, floor, rule)
         self.world.add_period_hook(self.pinch.update)
         self.world.run_for(0.3)
 
@@ -137,8 +137,9 @@ def rig():
         r.close()
 
 
-def test_a_towel_layer_between_closing_pads_is_pinched_and_held(rig):
-    r = rig()
+@pytest.mark.parametrize("stall", [0.0, 0.03], ids=["one_ply_rule", "pads_stopped_rule"])
+def test_a_towel_layer_between_closing_pads_is_pinched_and_held(rig, stall):
+    r = rig(rule=PinchRule(stall_speed_m_s=stall))
     r.command(CLOSE)
     r.world.run_for(1.0)
     pinch = r.pinch.pinches["g0"]
@@ -150,8 +151,9 @@ def test_a_towel_layer_between_closing_pads_is_pinched_and_held(rig):
     assert r.pinch.holding("g0") and r.top_drop_m() < 0.02
 
 
-def test_open_fingers_hold_nothing(rig):
-    r = rig()
+@pytest.mark.parametrize("stall", [0.0, 0.03], ids=["one_ply_rule", "pads_stopped_rule"])
+def test_open_fingers_hold_nothing(rig, stall):
+    r = rig(rule=PinchRule(stall_speed_m_s=stall))  # open and still: "stopped", but one ply spans no 34 mm
     r.world.run_for(1.0)
     assert r.pinch.pinches["g0"] is None
     r.unclip()
@@ -243,3 +245,66 @@ def nodes_in_patch_frame(r, pinch) -> np.ndarray:
     inv_pos, inv_orn = p.invertTransform(position, orientation)
     nodes = r.towel.node_positions()[pinch.nodes]
     return np.array([p.multiplyTransforms(inv_pos, inv_orn, x.tolist(), [0, 0, 0, 1])[0] for x in nodes])
+
+
+# --- how many plies lie between the pads: pure geometry, no simulator --------------
+
+def _facing_pads(gap_m: float):
+    """Two parallel pad faces `gap_m` apart, a's normal along +x toward b."""
+    from app.gripper.gripper import PadFace
+    half = dict(half_width=0.011, half_length=0.02)
+    a = PadFace(np.zeros(3), np.eye(3), np.array([1.0, 0, 0]), **half)
+    b = PadFace(np.array([gap_m, 0, 0]), np.diag([-1.0, 1, -1]), np.array([-1.0, 0, 0]), **half)
+    return a, b
+
+
+def _sheets(*xs, spacing=0.033, n=6):
+    """Flat towel sheets in the planes x = xs, spanning the pads: (nodes, triangles)."""
+    g = (np.arange(n) - (n - 1) / 2) * spacing + 0.004  # offset: rays cross faces, not only edges
+    nodes, triangles = [], []
+    for x in xs:
+        base = len(nodes)
+        nodes += [(x, y, z) for y in g for z in g]
+        for i in range(n - 1):
+            for j in range(n - 1):
+                k = base + i * n + j
+                triangles += [(k, k + n, k + 1), (k + 1, k + n, k + n + 1)]
+    return np.array(nodes), np.array(triangles)
+
+
+FOLD_PLY_M = 0.006  # two 3 mm collision margins: the fold towel's
+
+
+def test_a_two_ply_stack_that_stopped_the_pads_is_pinched_where_one_ply_would_not_be():
+    from app.gripper.layer_pinch import PinchRule, layer_between_pads
+    rule = PinchRule()                    # one ply: up to 10 mm; two, pads stopped: 16 mm for this towel
+    a, b = _facing_pads(0.014)
+    two = _sheets(0.004, 0.010)
+    assert layer_between_pads(a, b, *two, FOLD_PLY_M, rule) is None          # still closing: not yet at the layer
+    stopped = layer_between_pads(a, b, *two, FOLD_PLY_M, rule, stopped=True)
+    assert stopped is not None and len(stopped) >= rule.min_rays and set(stopped[:, 2]) == {2}
+    assert layer_between_pads(a, b, *_sheets(0.007), FOLD_PLY_M, rule, stopped=True) is None  # one ply spans no 14 mm
+    assert layer_between_pads(a, b, *two, FOLD_PLY_M, PinchRule(max_plies=1), stopped=True) is None
+    near = _facing_pads(0.008)            # a single ply between pads 8 mm apart is pinched, stopped or not
+    assert layer_between_pads(*near, *_sheets(0.004), FOLD_PLY_M, rule) is not None
+
+
+def test_nothing_between_the_pads_is_no_layer_and_pads_stopped_too_far_apart_pinch_nothing():
+    from app.gripper.layer_pinch import PinchRule, layer_between_pads
+    rule = PinchRule()
+    assert layer_between_pads(*_facing_pads(0.008), *_sheets(0.02), FOLD_PLY_M, rule) is None  # the sheet is beyond pad b
+    four = _sheets(0.004, 0.010, 0.016, 0.022)
+    assert layer_between_pads(*_facing_pads(0.026), *four, FOLD_PLY_M, rule, stopped=True) is None  # counts 2 plies at most
+    assert layer_between_pads(*_facing_pads(0.026), *four, FOLD_PLY_M, PinchRule(max_plies=4), stopped=True) is not None
+
+
+def test_crossings_at_one_depth_are_one_ply_and_crossings_a_layer_apart_are_two():
+    from app.gripper.layer_pinch import plies_crossed, ray_triangle_crossings
+    # A ray through an edge shared by two triangles may cross both at the same depth.
+    crossings = np.array([[0.005, 0.005 + 1e-9, np.inf], [0.004, np.inf, 0.010], [np.inf, np.inf, np.inf]])
+    assert plies_crossed(crossings, 0.0005).tolist() == [1, 2, 0]
+    nodes, triangles = _sheets(0.004, 0.010)
+    ray = np.array([[0.0, 0.001, 0.002]])
+    hits = ray_triangle_crossings(ray, np.array([1.0, 0, 0]), np.array([0.014]), nodes, triangles)
+    assert np.sort(hits[np.isfinite(hits)]) == pytest.approx([0.004, 0.010])
+    assert plies_crossed(hits, 0.0005).tolist() == [2]

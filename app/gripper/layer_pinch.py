@@ -12,8 +12,18 @@ and the physics engine supplies the forces:
    pad). A pinch forms only where towel crosses at least `min_rays` rays inside both
    footprints, the faces oppose within `max_wedge_deg`, both fingers touch the towel
    (simulator contacts) and the gap there lies between `min_layer_m` (pads that have
-   met hold nothing) and `max_layer_m` (two soft-body collision margins: where the
-   towel first stops a pad).
+   met hold nothing) and `max_layer_m` (two soft-body collision margins: one ply,
+   which the closing pads squeeze through to this gap). A thicker stack (a folded
+   edge, two plies resting two margins apart) stops the pads sooner: so, with
+   `stall_speed_m_s` set, a pinch also forms where the pads have stopped closing with
+   the gap no wider than the plies each ray crosses could hold them (two of the
+   towel's margins more for each ply past the first, up to `max_plies`). Measured
+   with no pinch allowed to form, pads closing at ~3 mm per control period: the
+   fold task's two-ply strip (seed 7, fold 2) slowed them to < 1 mm per period at
+   10 mm, then they squeezed it to 5.5 mm over 0.4 s; `pick_towel`'s poked loop
+   (seed 0) at 13 mm, then to 7 mm over 0.7 s. Off by default: `pick_towel` stays
+   20/20 with it, but `pass_towel` falls from 29 to 20 of 30 seeds (the giver holds
+   other nodes of the loop, and its edge no longer reaches the receiver).
 2. The layer's thickness: a `spacer`, a thin box as thick as the narrowest gap it
    spans, covering the face where the towel crosses, welded to pad a and colliding
    with finger b alone. The fingers squeeze it and stop at the layer; the squeeze
@@ -74,7 +84,12 @@ from app.spatial import quat_to_matrix
 @dataclass(frozen=True)
 class PinchRule:
     min_layer_m: float = 0.0015     # a gap this small has no towel in it: the pads met
-    max_layer_m: float = 0.010      # two 5 mm collision margins of the soft body
+    max_layer_m: float = 0.010      # one ply: two 5 mm collision margins of the soft body
+    # Pads closing slower than this have been stopped by the layer (free: ~0.18 m/s); 0: off,
+    # a pinch forms only within `max_layer_m` (fold_towel turns it on; README, Folding).
+    stall_speed_m_s: float = 0.0
+    max_plies: int = 2              # stopped pads: each further ply crossed adds two towel margins
+    same_ply_m: float = 0.0005      # crossings closer than this along a ray are one ply (a shared edge)
     max_wedge_deg: float = 40.0     # angle between the two pad faces (0: parallel, facing)
     min_rays: int = 2               # rays of RAY_GRID that must cross towel between the pads
     spacer_mass_kg: float = 0.02
@@ -117,11 +132,11 @@ class Pinch:
     squeeze_steps: int = 0
 
 
-def ray_triangle_hits(origins, direction, max_t, vertices, triangles) -> np.ndarray:
-    """Distance along `direction` to the first triangle each ray crosses within
-    (0, max_t) (Moller-Trumbore), or inf: origins (R, 3), max_t (R,)."""
+def ray_triangle_crossings(origins, direction, max_t, vertices, triangles) -> np.ndarray:
+    """(R, T) distance along `direction` at which each ray crosses each triangle within
+    (0, max_t) (Moller-Trumbore), inf where it does not: origins (R, 3), max_t (R,)."""
     if not len(triangles):
-        return np.full(len(origins), np.inf)
+        return np.full((len(origins), 0), np.inf)
     v0, v1, v2 = (vertices[triangles[:, k]] for k in range(3))
     e1, e2 = v1 - v0, v2 - v0
     h = np.cross(direction, e2)                      # (T, 3)
@@ -134,7 +149,20 @@ def ray_triangle_hits(origins, direction, max_t, vertices, triangles) -> np.ndar
     v = np.einsum("j,rtj->rt", direction, q) * inv
     t = np.einsum("tj,rtj->rt", e2, q) * inv
     hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < max_t[:, None])
-    return np.where(hit, t, np.inf).min(axis=1)
+    return np.where(hit, t, np.inf)
+
+
+def plies_crossed(crossings: np.ndarray, same_ply_m: float) -> np.ndarray:
+    """How many separate layers each ray crosses, from `ray_triangle_crossings`:
+    crossings within `same_ply_m` of the previous one along the ray are the same ply
+    (a ray through an edge or vertex crosses every triangle that shares it)."""
+    t = np.sort(crossings, axis=1)
+    finite = np.isfinite(t)
+    if not t.shape[1]:
+        return np.zeros(len(t), dtype=int)
+    with np.errstate(invalid="ignore"):  # inf - inf past the last crossing
+        apart = np.diff(t, axis=1) > same_ply_m
+    return (finite & np.column_stack([np.ones(len(t), bool), apart])).sum(axis=1)
 
 
 def _gaps(a, b, points) -> np.ndarray:
@@ -142,11 +170,41 @@ def _gaps(a, b, points) -> np.ndarray:
     return ((b.centre - points) @ b.normal) / (a.normal @ b.normal)
 
 
+def layer_between_pads(a, b, nodes: np.ndarray, triangles: np.ndarray, ply_m: float, rule: PinchRule,
+                       stopped: bool = False):
+    """The rays from pad face `a` to face `b` that cross towel (`nodes`, `triangles`)
+    where the gap is no wider than one ply (`rule.max_layer_m`) or, with the pads
+    `stopped`, than the plies they cross hold them apart (each further ply `ply_m`
+    more): rows (y, z on face a, plies crossed), or None when fewer than
+    `rule.min_rays` do."""
+    if a.normal @ b.normal > -math.cos(math.radians(rule.max_wedge_deg)):
+        return None
+    nu, nv = RAY_GRID
+    y, z = (g.ravel() for g in np.meshgrid(np.linspace(-1, 1, nu) * a.half_width,
+                                            np.linspace(-1, 1, nv) * a.half_length))
+    origins = a.centre + np.outer(y, a.rotation[:, 1]) + np.outer(z, a.rotation[:, 2])
+    gap = _gaps(a, b, origins)
+    extra_plies = rule.max_plies - 1 if stopped else 0
+    usable = ((gap > rule.min_layer_m) & (gap < rule.max_layer_m + extra_plies * ply_m)
+              & b.covers(origins + np.outer(gap, a.normal)))
+    if usable.sum() < rule.min_rays:
+        return None
+    near = np.linalg.norm(nodes - (a.centre + b.centre) / 2, axis=1) < 0.08
+    triangles = triangles[near[triangles].any(axis=1)]
+    plies = np.minimum(plies_crossed(ray_triangle_crossings(origins[usable], a.normal, gap[usable], nodes, triangles),
+                                     rule.same_ply_m), 1 + extra_plies)
+    crossed = (plies > 0) & (gap[usable] < rule.max_layer_m + (plies - 1) * ply_m)
+    if crossed.sum() < rule.min_rays:
+        return None
+    return np.column_stack([y[usable][crossed], z[usable][crossed], plies[crossed]])
+
+
 class LayerPinch:
     def __init__(self, towel, grippers: dict, table: int, rule: PinchRule = PinchRule()):
         self.towel, self.grippers, self.table, self.rule = towel, grippers, table, rule
         self.pinches: dict[str, Pinch | None] = {name: None for name in grippers}
         self._pad_over_towel: dict[tuple, bool] = {}
+        self._gap_before: dict[str, float] = {}   # each gripper's pad gap one control period ago
         self.world = next(iter(grippers.values())).world
         self.world.add_step_hook(self._each_step)
         # (sim time, gripper, "formed" | "released", detail): what happened to each pinch
@@ -222,36 +280,31 @@ class LayerPinch:
         for body in (pinch.patch, pinch.spacer):  # with their hold and weld (docstring, 5.)
             p.removeBody(body, physicsClientId=cid)
         self.pinches[name] = None
+        self._gap_before.pop(name, None)   # the pads' speed is measured afresh from here
 
     # --- forming a pinch --------------------------------------------------------------
-    def layer_between_pads(self, faces: dict, nodes: np.ndarray):
+    def layer_between_pads(self, faces: dict, nodes: np.ndarray, stopped: bool = False):
         """Where towel lies between the two distal pad faces (`Gripper.distal_pad_faces`):
-        the (y, z) coordinates on pad a's face of the rays that cross it, or None."""
-        a, b = faces["a"], faces["b"]
-        if a.normal @ b.normal > -math.cos(math.radians(self.rule.max_wedge_deg)):
-            return None
-        nu, nv = RAY_GRID
-        y, z = (g.ravel() for g in np.meshgrid(np.linspace(-1, 1, nu) * a.half_width,
-                                                np.linspace(-1, 1, nv) * a.half_length))
-        origins = a.centre + np.outer(y, a.rotation[:, 1]) + np.outer(z, a.rotation[:, 2])
-        gap = _gaps(a, b, origins)
-        usable = (gap > self.rule.min_layer_m) & (gap < self.rule.max_layer_m) & b.covers(origins + np.outer(gap, a.normal))
-        if usable.sum() < self.rule.min_rays:
-            return None
-        near = np.linalg.norm(nodes - (a.centre + b.centre) / 2, axis=1) < 0.08
-        triangles = self.towel.triangles[near[self.towel.triangles].any(axis=1)]
-        crossed = np.isfinite(ray_triangle_hits(origins[usable], a.normal, gap[usable], nodes, triangles))
-        if crossed.sum() < self.rule.min_rays:
-            return None
-        return np.column_stack([y[usable][crossed], z[usable][crossed]])
+        rows (y, z on pad a's face, plies crossed) for the rays that cross it, or None."""
+        return layer_between_pads(faces["a"], faces["b"], nodes, self.towel.triangles,
+                                  2 * self.towel.config.collision_margin_m, self.rule, stopped)
+
+    def _pads_stopped(self, name, faces) -> bool:
+        """The gap at pad a's centre changed by less than `stall_speed_m_s` over the
+        last control period (closing or opening)."""
+        gap = float(_gaps(faces["a"], faces["b"], faces["a"].centre[None, :])[0])
+        before, self._gap_before[name] = self._gap_before.get(name), gap
+        return before is not None and abs(before - gap) < self.rule.stall_speed_m_s * self.world.config.control_dt
 
     def _try_to_pinch(self, name, gripper, nodes) -> None:
+        faces = gripper.distal_pad_faces()
+        stopped = self.rule.stall_speed_m_s > 0 and self._pads_stopped(name, faces)
         if gripper.fingers_touching(self.towel.body, distal_only=True) != set(FINGERS):
             return
-        faces = gripper.distal_pad_faces()
-        crossings = self.layer_between_pads(faces, nodes)
+        crossings = self.layer_between_pads(faces, nodes, stopped)
         if crossings is None:
             return
+        crossings, plies = crossings[:, :2], int(crossings[:, 2].max())
         a, b = faces["a"], faces["b"]
         # The spacer covers the face where the towel crosses (half a ray spacing beyond
         # the outer rays, within the face). It is as thick as the narrowest gap it spans,
@@ -298,7 +351,7 @@ class LayerPinch:
         self.pinches[name] = Pinch(spacer, weld, patch, holds, anchors, chosen, thickness, vertices - centre, b_links,
                                    points, self._in_pad_frame(gripper, patch, points),
                                    formed_at_s=gripper.world.sim_time)
-        self.events.append((gripper.world.sim_time, name, "formed", f"layer {1000 * thickness:.1f} mm, nodes {chosen}"))
+        self.events.append((gripper.world.sim_time, name, "formed", f"layer {1000 * thickness:.1f} mm, {plies} ply, nodes {chosen}"))
 
     def _body(self, gripper, mass: float, shape: int, position) -> int:
         cid = gripper.world.cid
