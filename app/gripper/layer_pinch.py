@@ -289,18 +289,20 @@ class LayerPinch:
         return layer_between_pads(faces["a"], faces["b"], nodes, self.towel.triangles,
                                   2 * self.towel.config.collision_margin_m, self.rule, stopped)
 
-    def _pads_stopped(self, name, faces) -> bool:
+    def _pads_stopped(self, name, gripper) -> bool:
         """The gap at pad a's centre changed by less than `stall_speed_m_s` over the
         last control period (closing or opening)."""
+        faces = gripper.distal_pad_faces()
         gap = float(_gaps(faces["a"], faces["b"], faces["a"].centre[None, :])[0])
         before, self._gap_before[name] = self._gap_before.get(name), gap
         return before is not None and abs(before - gap) < self.rule.stall_speed_m_s * self.world.config.control_dt
 
     def _try_to_pinch(self, name, gripper, nodes) -> None:
-        faces = gripper.distal_pad_faces()
-        stopped = self.rule.stall_speed_m_s > 0 and self._pads_stopped(name, faces)
+        # Measured every period, touching or not: contact with the towel flickers.
+        stopped = self.rule.stall_speed_m_s > 0 and self._pads_stopped(name, gripper)
         if gripper.fingers_touching(self.towel.body, distal_only=True) != set(FINGERS):
             return
+        faces = gripper.distal_pad_faces()
         crossings = self.layer_between_pads(faces, nodes, stopped)
         if crossings is None:
             return
