@@ -308,3 +308,20 @@ def test_crossings_at_one_depth_are_one_ply_and_crossings_a_layer_apart_are_two(
     hits = ray_triangle_crossings(ray, np.array([1.0, 0, 0]), np.array([0.014]), nodes, triangles)
     assert np.sort(hits[np.isfinite(hits)]) == pytest.approx([0.004, 0.010])
     assert plies_crossed(hits, 0.0005).tolist() == [2]
+
+
+def test_pads_count_as_stopped_only_while_closing_slowly_or_at_rest_never_opening():
+    from types import SimpleNamespace
+    from app.gripper.layer_pinch import LayerPinch, PinchRule
+    dt = 1 / 60
+    state = SimpleNamespace(rule=PinchRule(stall_speed_m_s=0.03), _gap_before={},
+                            world=SimpleNamespace(config=SimpleNamespace(control_dt=dt)))
+    gaps = iter([0.020, 0.017, 0.0168, 0.0168, 0.0172])  # closing fast, slowly, at rest, opening slowly
+
+    class Pads:
+        def distal_pad_faces(self):
+            a, b = _facing_pads(next(gaps))
+            return {"a": a, "b": b}
+    pads = Pads()
+    stopped = [LayerPinch._pads_stopped(state, "g0", pads) for _ in range(5)]
+    assert stopped == [False, False, True, True, False]   # first: nothing to compare with yet

@@ -290,12 +290,13 @@ class LayerPinch:
                                   2 * self.towel.config.collision_margin_m, self.rule, stopped)
 
     def _pads_stopped(self, name, gripper) -> bool:
-        """The gap at pad a's centre changed by less than `stall_speed_m_s` over the
-        last control period (closing or opening)."""
+        """The gap at pad a's centre shrank by less than `stall_speed_m_s` over the
+        last control period, and did not grow: opening fingers start slowly too, and
+        they grasp nothing (a pinch formed for 0.08 s as fold 1's fingers opened)."""
         faces = gripper.distal_pad_faces()
         gap = float(_gaps(faces["a"], faces["b"], faces["a"].centre[None, :])[0])
         before, self._gap_before[name] = self._gap_before.get(name), gap
-        return before is not None and abs(before - gap) < self.rule.stall_speed_m_s * self.world.config.control_dt
+        return before is not None and 0.0 <= before - gap < self.rule.stall_speed_m_s * self.world.config.control_dt
 
     def _try_to_pinch(self, name, gripper, nodes) -> None:
         # Measured every period, touching or not: contact with the towel flickers.
