@@ -22,8 +22,9 @@ and the physics engine supplies the forces:
    fold task's two-ply strip (seed 7, fold 2) slowed them to < 1 mm per period at
    10 mm, then they squeezed it to 5.5 mm over 0.4 s; `pick_towel`'s poked loop
    (seed 0) at 13 mm, then to 7 mm over 0.7 s. Off by default: `pick_towel` stays
-   20/20 with it, but `pass_towel` falls from 29 to 20 of 30 seeds (the giver holds
-   other nodes of the loop, and its edge no longer reaches the receiver).
+   20/20 with it, but `pass_towel` fell from 29 to 20 of 30 seeds (the giver holds
+   other nodes of the loop, and its edge no longer reaches the receiver; measured
+   before opening pads stopped counting as stopped).
 2. The layer's thickness: a `spacer`, a thin box as thick as the narrowest gap it
    spans, covering the face where the towel crosses, welded to pad a and colliding
    with finger b alone. The fingers squeeze it and stop at the layer; the squeeze
