@@ -8,17 +8,17 @@ skips a side that touches a rigid body ("constrained"), giving the other side tw
 the impulse instead. Its deformable world touches cloth to rigid bodies through faces
 only, and a face near one marks all three of its nodes as touching it, so:
 1. a folded towel's upper layer, which meets the table at the crease, gets no push
-   from the layer under it there and sinks through it, row after row (README Folding;
+   from the layer under it there and sinks through it, row after row (docs/folding.md;
    `bench cloth_contact`);
 2. where the lower layer touches the table, the upper layer's nodes take a doubled
    impulse and the lower layer none: momentum is made from nothing, and a folded
    towel left alone on the table slid on by itself, 11-27 cm in a few seconds
-   (README Folding, `fold_towel` seeds 6 and 16 of fold 1, fold 2 on seeds 0-3).
+   (docs/folding.md, `fold_towel` seeds 6 and 16 of fold 1, fold 2 on seeds 0-3).
 The build changes two lines: neither side is ever skipped, and neither impulse
 doubled, so each contact's impulses sum to zero and the table's own contact (solved
 with friction, as for any cloth on it) takes the reaction. It is not the only source:
-a two-layer stack touching only the table still slid 4-7 cm in 2 s after fold 2 (README
-Folding). A towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth
+a two-layer stack touching only the table still slid 4-7 cm in 2 s after fold 2
+(docs/folding.md). A towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth
 contact and simulates identically; the wheel stays the default install: the build takes
 4 minutes on an idle 2-core machine.
 

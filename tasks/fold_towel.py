@@ -73,7 +73,7 @@ class FoldTowel(Task):
         Condition("carry_away", True, doc="finally one gripper picks the folded towel and lifts it away"),
         Condition("grasp_spread_mm", 125.0, 40.0, 140.0, "mm",
                   doc="each grasp's distance from the middle of the edge that moves (125: 2.5 cm from the corners "
-                      "of the 30 cm towel; 80 laid the edge between the grasps shorter, README Folding)"),
+                      "of the 30 cm towel; 80 laid the edge between the grasps shorter, docs/folding.md)"),
         Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm",
                   doc="height of the first fold's arc (the second's is as high as the cloth stays slack)"),
         Condition("carry_height_mm", 500.0, 200.0, 650.0, "mm",
@@ -85,7 +85,7 @@ class FoldTowel(Task):
                   "closing pads (`PinchRule.stall_speed_m_s`); off: only within one ply's 10 mm, and fold 2's "
                   "pinch misses the two-ply strip on 2 of 10 seeds"),
         Condition("towel_nodes", 10, 6, 26, doc="nodes per side of the towel's grid (16 with towel_stiffness=25 "
-                  "folds the shape better but still fails the layer check, README Folding; ~2.7x the wall time)"),
+                  "folds the shape better but still fails the layer check, docs/folding.md; ~2.7x the wall time)"),
         Condition("towel_stiffness", 40.0, 10.0, 80.0, doc="the towel's spring stiffness (a 16 x 16 towel at 40 "
                   "was dragged away on seed 2)"),
         CAMERA_NOISE,

@@ -51,7 +51,7 @@ def test_a_grid_creased_on_a_node_line_scores_below_a_perfect_fold(n, expected):
     """The measure's resolution: a fold that is perfect but creased on a line of nodes
     leaves every mirrored pair one cell apart, against n/2 cells on average when flat,
     so it scores about 1 - 2/n: a 10 x 10 towel must crease between node lines to reach
-    0.8 (README, Folding)."""
+    0.8 (docs/folding.md)."""
     xs = np.linspace(-SIZE / 2, SIZE / 2, n)
     flat_nodes = np.array([[x, y, 0.005] for y in xs for x in xs])
     crease = xs[n // 2]

@@ -130,7 +130,7 @@ def test_a_pinch_that_holds_nothing_is_seen_tried_again_and_then_given_up():
 
 
 def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_rest_on_the_build(folds):
-    # PyPI's PyBullet lets parts of the laid half sink into the other (README, Folding): the
+    # PyPI's PyBullet lets parts of the laid half sink into the other (docs/folding.md): the
     # judge's layer check catches it. This project's engine build (`run.py engine build`)
     # keeps them apart, and there this fold passes the judge: measured seed 1, none through,
     # 7.7 mm apart, mirror 0.816, drift 1.8 cm (the wheel: 14% through, mirror 0.814).

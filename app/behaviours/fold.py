@@ -26,7 +26,7 @@ OPEN_WAIT_S = 0.5
 RISE_AFTER_M = 0.08
 # ...while moving away from the fold line. The open fingers stand in the loop the pinch
 # gathered; rising straight up dragged the half under it by up to 3 cm, mostly back towards
-# the crease (build, seeds 0-9), rising 3 cm towards the crease more, away less (README, Folding).
+# the crease (build, seeds 0-9), rising 3 cm towards the crease more, away less (docs/folding.md).
 RISE_AWAY_M = 0.06
 ARC_POINTS = 12
 

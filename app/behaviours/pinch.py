@@ -37,7 +37,7 @@ def pinch_pose(point, inward_xy, approach_angle_deg: float, height_m: float) -> 
         # An edge facing the robot: "away" is no choice, and the sign of the towel's yaw
         # would pick the way. Always -y: both ways drag the towel ~2.6 cm along the edge
         # at the poke, but seeds 2, 5 and 8 failed their fold leaning +y and pass leaning
-        # -y (README, Folding).
+        # -y (docs/folding.md).
         lean = lean if lean[1] < 0 else -lean
     z = down * np.cos(theta) + lean * np.sin(theta)
     y = np.cross(z, x)

@@ -54,7 +54,7 @@ def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_
     `sweep_m` (one side only): while the fingers close, the tool moves this far
     inward, so that the inner fingertip stays where it pressed and the outer one
     pushes the edge up into the pinch; closing in place, the inner fingertip drags
-    the cloth under it out towards the edge (README, Folding: the half that stays of
+    the cloth under it out towards the edge (docs/folding.md: the half that stays of
     a two-layer stack moved 3.9-4.7 cm at the pinch, 2.3-3.1 cm of it that way)."""
     def pre_poke(side):
         point, inward = grasp_for(side)

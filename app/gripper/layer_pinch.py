@@ -22,9 +22,9 @@ and the physics engine supplies the forces:
    fold task's two-ply strip (seed 7, fold 2) slowed them to < 1 mm per period at
    10 mm, then they squeezed it to 5.5 mm over 0.4 s; `pick_towel`'s poked loop
    (seed 0) at 13 mm, then to 7 mm over 0.7 s. Off by default: `pick_towel` stays
-   20/20 with it, but `pass_towel` fell from 29 to 20 of 30 seeds (the giver holds
-   other nodes of the loop, and its edge no longer reaches the receiver; measured
-   before opening pads stopped counting as stopped).
+   20/20 with it (measured before opening pads stopped counting as stopped), but
+   `pass_towel` falls from 29 to 21 of 30 seeds (the giver holds other nodes of the
+   loop, and its edge no longer reaches the receiver; docs/folding.md).
 2. The layer's thickness: a `spacer`, a thin box as thick as the narrowest gap it
    spans, covering the face where the towel crosses, welded to pad a and colliding
    with finger b alone. The fingers squeeze it and stop at the layer; the squeeze
@@ -87,7 +87,7 @@ class PinchRule:
     min_layer_m: float = 0.0015     # a gap this small has no towel in it: the pads met
     max_layer_m: float = 0.010      # one ply: two 5 mm collision margins of the soft body
     # Pads closing slower than this have been stopped by the layer (free: ~0.18 m/s); 0: off,
-    # a pinch forms only within `max_layer_m` (fold_towel turns it on; README, Folding).
+    # a pinch forms only within `max_layer_m` (fold_towel turns it on; docs/folding.md).
     stall_speed_m_s: float = 0.0
     max_plies: int = 2              # stopped pads: each further ply crossed adds two towel margins
     same_ply_m: float = 0.0005      # crossings closer than this along a ray are one ply (a shared edge)

@@ -29,7 +29,7 @@ class TowelConfig:
     spring_damping: float = 0.1
     friction: float = 0.5
     collision_margin_m: float = 0.005
-    repulsion_stiffness: float = 0.5   # cloth-on-cloth push per metre of overlap: PyBullet's default (README Folding)
+    repulsion_stiffness: float = 0.5   # cloth-on-cloth push per metre of overlap: PyBullet's default (docs/folding.md)
     # Folding needs both (DESIGN §4): without self-collision folded halves sink into
     # each other; with damping in all directions the cloth slides as one sheet.
     self_collision: bool = False
