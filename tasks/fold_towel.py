@@ -61,7 +61,6 @@ SECOND_FOLD_SWEEP_M = 0.025     # the fold-2 pinch sweeps in as it closes (poke_
 SECOND_FOLD_LIFT_M = 0.12       # fold_arc caps it at half the carry (10 cm), the highest slack arc; 8 cm folded worse
 STAGES = ("pinched", "carried", "released")   # the towel is noted after each (drift by stage)
 PINCH_STALL_SPEED_M_S = 0.03    # pads closing freely move ~0.18 m/s; a two-ply stack slows them below 0.06
-FOLD_MARGIN_M = 0.003            # the cloth's collision margin: layers rest 2 x this apart (DESIGN §4)
 
 
 class FoldTowel(Task):
@@ -88,6 +87,8 @@ class FoldTowel(Task):
                   "folds the shape better but still fails the layer check, docs/folding.md; ~2.7x the wall time)"),
         Condition("towel_stiffness", 40.0, 10.0, 80.0, doc="the towel's spring stiffness (a 16 x 16 towel at 40 "
                   "was dragged away on seed 2)"),
+        Condition("towel_margin_mm", 3.0, 1.5, 5.0, "mm", doc="the towel's collision margin, about half a ply's "
+                  "thickness: layers rest two margins apart (3: DESIGN §4; 2 measured in docs/folding.md)"),
         CAMERA_NOISE,
     )
     time_limit_s = 120.0   # the pipeline takes ~67 s simulated; a second try at a pinch ~15 s more
@@ -96,7 +97,7 @@ class FoldTowel(Task):
         # Folding needs self-collision and damping along the springs only; a table the
         # cloth grips (mu 0.5 against it) keeps the stationary half in place (DESIGN §4).
         towel = TowelConfig(self_collision=c["self_collision"], damping_all_directions=False,
-                            collision_margin_m=FOLD_MARGIN_M, nodes_per_side=c["towel_nodes"],
+                            collision_margin_m=c["towel_margin_mm"] / 1000, nodes_per_side=c["towel_nodes"],
                             spring_stiffness=c["towel_stiffness"])
         rule = PinchRule(stall_speed_m_s=PINCH_STALL_SPEED_M_S if c["pinch_when_stopped"] else 0.0)
         return towel_scene_config(c, towel, table=dataclasses.replace(TableConfig(), friction=1.0), pinch_rule=rule)

@@ -78,11 +78,13 @@ def test_the_judge_passes_a_layer_resting_on_the_other_and_fails_merged_or_dragg
     assert not fold_passes(_cloth(0.006, drift_m=0.05))   # the stationary half was dragged
 
 
-def test_the_towel_grid_is_a_condition_and_the_judge_reads_a_denser_one():
+def test_the_towel_grid_and_margin_are_conditions_and_the_judge_reads_a_denser_grid():
     from tasks.fold_towel import FoldTowel
-    conditions = {c.name: c.default for c in FoldTowel.conditions} | {"towel_nodes": 16, "towel_stiffness": 25.0}
+    conditions = {c.name: c.default for c in FoldTowel.conditions} | {"towel_nodes": 16, "towel_stiffness": 25.0,
+                                                                      "towel_margin_mm": 2.0}
     towel = FoldTowel().scene_config(conditions).towel
     assert (towel.nodes_per_side, towel.spring_stiffness, towel.self_collision) == (16, 25.0, True)
+    assert towel.collision_margin_m == pytest.approx(0.002)
     assert fold_passes(_cloth(0.006, n=16))
     assert not fold_passes(_cloth(0.0, n=16)) and not fold_passes(_cloth(-0.006, n=16))
 
