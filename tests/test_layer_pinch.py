@@ -276,7 +276,8 @@ FOLD_PLY_M = 0.006  # two 3 mm collision margins: the fold towel's
 
 
 def test_a_two_ply_stack_that_stopped_the_pads_is_pinched_where_one_ply_would_not_be():
-    from app.gripper.layer_pinch import PinchRule, layer_between_pads
+    from app.gripper.layer_pinch import PinchRule
+    from app.gripper.pad_layer import layer_between_pads
     rule = PinchRule()                    # one ply: up to 10 mm; two, pads stopped: 16 mm for this towel
     a, b = _facing_pads(0.014)
     two = _sheets(0.004, 0.010)
@@ -290,7 +291,8 @@ def test_a_two_ply_stack_that_stopped_the_pads_is_pinched_where_one_ply_would_no
 
 
 def test_nothing_between_the_pads_is_no_layer_and_pads_stopped_too_far_apart_pinch_nothing():
-    from app.gripper.layer_pinch import PinchRule, layer_between_pads
+    from app.gripper.layer_pinch import PinchRule
+    from app.gripper.pad_layer import layer_between_pads
     rule = PinchRule()
     assert layer_between_pads(*_facing_pads(0.008), *_sheets(0.02), FOLD_PLY_M, rule) is None  # the sheet is beyond pad b
     four = _sheets(0.004, 0.010, 0.016, 0.022)
@@ -299,7 +301,7 @@ def test_nothing_between_the_pads_is_no_layer_and_pads_stopped_too_far_apart_pin
 
 
 def test_crossings_at_one_depth_are_one_ply_and_crossings_a_layer_apart_are_two():
-    from app.gripper.layer_pinch import plies_crossed, ray_triangle_crossings
+    from app.gripper.pad_layer import plies_crossed, ray_triangle_crossings
     # A ray through an edge shared by two triangles may cross both at the same depth.
     crossings = np.array([[0.005, 0.005 + 1e-9, np.inf], [0.004, np.inf, 0.010], [np.inf, np.inf, np.inf]])
     assert plies_crossed(crossings, 0.0005).tolist() == [1, 2, 0]
@@ -316,12 +318,7 @@ def test_pads_count_as_stopped_only_while_closing_slowly_or_at_rest_never_openin
     dt = 1 / 60
     state = SimpleNamespace(rule=PinchRule(stall_speed_m_s=0.03), _gap_before={},
                             world=SimpleNamespace(config=SimpleNamespace(control_dt=dt)))
-    gaps = iter([0.020, 0.017, 0.0168, 0.0168, 0.0172])  # closing fast, slowly, at rest, opening slowly
-
-    class Pads:
-        def distal_pad_faces(self):
-            a, b = _facing_pads(next(gaps))
-            return {"a": a, "b": b}
-    pads = Pads()
-    stopped = [LayerPinch._pads_stopped(state, "g0", pads) for _ in range(5)]
+    gaps = [0.020, 0.017, 0.0168, 0.0168, 0.0172]  # closing fast, slowly, at rest, opening slowly
+    faces = [dict(zip("ab", _facing_pads(gap))) for gap in gaps]
+    stopped = [LayerPinch._pads_stopped(state, "g0", f) for f in faces]
     assert stopped == [False, False, True, True, False]   # first: nothing to compare with yet

@@ -78,6 +78,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from app.gripper.pad_layer import RAY_GRID, layer_between_pads, pad_gaps
 from app.gripper.params import FINGERS
 from app.spatial import quat_to_matrix
 
@@ -109,9 +110,6 @@ class PinchRule:
     pad_friction_through_towel: bool = True
 
 
-RAY_GRID = (5, 9)   # rays across x along pad a's face: 5.5 mm x 5 mm apart
-
-
 @dataclass
 class Pinch:
     spacer: int
@@ -131,73 +129,6 @@ class Pinch:
     slipped_m: float = 0.0          # how far the patch has slid along the pads in total
     squeeze_sum_n: float = 0.0      # summed over this control period's physics steps
     squeeze_steps: int = 0
-
-
-def ray_triangle_crossings(origins, direction, max_t, vertices, triangles) -> np.ndarray:
-    """(R, T) distance along `direction` at which each ray crosses each triangle within
-    (0, max_t) (Moller-Trumbore), inf where it does not: origins (R, 3), max_t (R,)."""
-    if not len(triangles):
-        return np.full((len(origins), 0), np.inf)
-    v0, v1, v2 = (vertices[triangles[:, k]] for k in range(3))
-    e1, e2 = v1 - v0, v2 - v0
-    h = np.cross(direction, e2)                      # (T, 3)
-    det = np.einsum("ij,ij->i", e1, h)
-    ok = np.abs(det) > 1e-12
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    s = origins[:, None, :] - v0[None, :, :]        # (R, T, 3)
-    u = np.einsum("rtj,tj->rt", s, h) * inv
-    q = np.cross(s, e1[None, :, :])
-    v = np.einsum("j,rtj->rt", direction, q) * inv
-    t = np.einsum("tj,rtj->rt", e2, q) * inv
-    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0) & (t < max_t[:, None])
-    return np.where(hit, t, np.inf)
-
-
-def plies_crossed(crossings: np.ndarray, same_ply_m: float) -> np.ndarray:
-    """How many separate layers each ray crosses, from `ray_triangle_crossings`:
-    crossings within `same_ply_m` of the previous one along the ray are the same ply
-    (a ray through an edge or vertex crosses every triangle that shares it)."""
-    t = np.sort(crossings, axis=1)
-    finite = np.isfinite(t)
-    if not t.shape[1]:
-        return np.zeros(len(t), dtype=int)
-    with np.errstate(invalid="ignore"):  # inf - inf past the last crossing
-        apart = np.diff(t, axis=1) > same_ply_m
-    return (finite & np.column_stack([np.ones(len(t), bool), apart])).sum(axis=1)
-
-
-def _gaps(a, b, points) -> np.ndarray:
-    """Distance from points on face a, along a's normal, to face b's plane."""
-    return ((b.centre - points) @ b.normal) / (a.normal @ b.normal)
-
-
-def layer_between_pads(a, b, nodes: np.ndarray, triangles: np.ndarray, ply_m: float, rule: PinchRule,
-                       stopped: bool = False):
-    """The rays from pad face `a` to face `b` that cross towel (`nodes`, `triangles`)
-    where the gap is no wider than one ply (`rule.max_layer_m`) or, with the pads
-    `stopped`, than the plies they cross hold them apart (each further ply `ply_m`
-    more): rows (y, z on face a, plies crossed), or None when fewer than
-    `rule.min_rays` do."""
-    if a.normal @ b.normal > -math.cos(math.radians(rule.max_wedge_deg)):
-        return None
-    nu, nv = RAY_GRID
-    y, z = (g.ravel() for g in np.meshgrid(np.linspace(-1, 1, nu) * a.half_width,
-                                            np.linspace(-1, 1, nv) * a.half_length))
-    origins = a.centre + np.outer(y, a.rotation[:, 1]) + np.outer(z, a.rotation[:, 2])
-    gap = _gaps(a, b, origins)
-    extra_plies = rule.max_plies - 1 if stopped else 0
-    usable = ((gap > rule.min_layer_m) & (gap < rule.max_layer_m + extra_plies * ply_m)
-              & b.covers(origins + np.outer(gap, a.normal)))
-    if usable.sum() < rule.min_rays:
-        return None
-    near = np.linalg.norm(nodes - (a.centre + b.centre) / 2, axis=1) < 0.08
-    triangles = triangles[near[triangles].any(axis=1)]
-    plies = np.minimum(plies_crossed(ray_triangle_crossings(origins[usable], a.normal, gap[usable], nodes, triangles),
-                                     rule.same_ply_m), 1 + extra_plies)
-    crossed = (plies > 0) & (gap[usable] < rule.max_layer_m + (plies - 1) * ply_m)
-    if crossed.sum() < rule.min_rays:
-        return None
-    return np.column_stack([y[usable][crossed], z[usable][crossed], plies[crossed]])
 
 
 class LayerPinch:
@@ -290,21 +221,22 @@ class LayerPinch:
         return layer_between_pads(faces["a"], faces["b"], nodes, self.towel.triangles,
                                   2 * self.towel.config.collision_margin_m, self.rule, stopped)
 
-    def _pads_stopped(self, name, gripper) -> bool:
-        """The gap at pad a's centre shrank by less than `stall_speed_m_s` over the
-        last control period, and did not grow: opening fingers start slowly too, and
-        they grasp nothing (a pinch formed for 0.08 s as fold 1's fingers opened)."""
-        faces = gripper.distal_pad_faces()
-        gap = float(_gaps(faces["a"], faces["b"], faces["a"].centre[None, :])[0])
+    def _pads_stopped(self, name, faces: dict) -> bool:
+        """The gap at pad a's centre (`faces`: `Gripper.distal_pad_faces`) shrank by less
+        than `stall_speed_m_s` over the last control period, and did not grow: opening
+        fingers start slowly too, and they grasp nothing (a pinch formed for 0.08 s as
+        fold 1's fingers opened)."""
+        gap = float(pad_gaps(faces["a"], faces["b"], faces["a"].centre[None, :])[0])
         before, self._gap_before[name] = self._gap_before.get(name), gap
         return before is not None and 0.0 <= before - gap < self.rule.stall_speed_m_s * self.world.config.control_dt
 
     def _try_to_pinch(self, name, gripper, nodes) -> None:
-        # Measured every period, touching or not: contact with the towel flickers.
-        stopped = self.rule.stall_speed_m_s > 0 and self._pads_stopped(name, gripper)
+        # The pads' speed is measured every period, touching or not: contact with the towel flickers.
+        faces = gripper.distal_pad_faces() if self.rule.stall_speed_m_s > 0 else None
+        stopped = faces is not None and self._pads_stopped(name, faces)
         if gripper.fingers_touching(self.towel.body, distal_only=True) != set(FINGERS):
             return
-        faces = gripper.distal_pad_faces()
+        faces = faces or gripper.distal_pad_faces()
         crossings = self.layer_between_pads(faces, nodes, stopped)
         if crossings is None:
             return
@@ -320,7 +252,7 @@ class LayerPinch:
         high = np.minimum(crossings.max(axis=0) + spacing / 2, pad_half)
         corners = np.array([a.centre + y * a.rotation[:, 1] + z * a.rotation[:, 2]
                             for y in (low[0], high[0]) for z in (low[1], high[1])])
-        thickness = float(_gaps(a, b, corners).min()) - 0.0002  # just clear of pad b; the squeeze closes it
+        thickness = float(pad_gaps(a, b, corners).min()) - 0.0002  # just clear of pad b; the squeeze closes it
         if thickness < self.rule.min_layer_m:
             return
         vertices = np.vstack([corners, corners + thickness * a.normal])
