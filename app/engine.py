@@ -18,7 +18,9 @@ The build changes two lines: neither side is ever skipped, and neither impulse
 doubled, so each contact's impulses sum to zero and the table's own contact (solved
 with friction, as for any cloth on it) takes the reaction. It is not the only source:
 a two-layer stack touching only the table still slid 4-7 cm in 2 s after fold 2
-(docs/folding.md). A towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth
+(docs/folding.md), and a layer on the table creeps under cloth sliding over it where the
+table's friction would hold it (Bullet applies cloth-on-cloth impulses after its contact
+solve: `bench cloth_contact`; a build that mends it, not kept, is in docs/engine/). A towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth
 contact and simulates identically; the wheel stays the default install: the build takes
 4 minutes on an idle 2-core machine.
 

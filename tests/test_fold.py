@@ -215,3 +215,23 @@ def test_a_weaker_cloth_repulsion_lets_a_layer_sink_into_the_one_under_it():
     default = probe(0.0)
     assert default["held"] and not weak["held"]
     assert weak["separation_mm"] < default["separation_mm"] - 2.5
+
+
+def test_a_cloth_dragged_across_another_on_the_table_moves_it_as_each_engine_does_not_as_coulomb_says():
+    """bench cloth_contact's drag probe: the upper sheet pulled 6 cm across the lower one. By
+    Coulomb the lower one stays on a grippy table (its friction 0.5 x both weights against the
+    layers' 0.25 x one) and slides on a slippery one. Neither engine does that: PyPI's wheel
+    never moves it (a node touching a rigid body takes no cloth impulse, app/engine.py); the
+    build lets it creep on the grippy table, because cloth-on-cloth impulses come after the
+    contact solve and the table's friction never meets them. The fold measurements rest on
+    this (docs/folding.md, session 22: a build that gives the table that friction back holds
+    the sheet, 0.0 mm, but folds no better). If this fails after a PyBullet upgrade, re-measure."""
+    from app.bench.cloth_contact_bench import drag_probe
+    from app.engine import cloth_layers_patched
+    grippy, slippery = drag_probe(1.0), drag_probe(0.02)
+    for r in (grippy, slippery):
+        assert r["upper_moved_mm"] > 40   # the pull drags the upper sheet (6 cm asked)
+    if cloth_layers_patched():   # measured 8.8 / 55 mm
+        assert 3.0 < grippy["lower_moved_mm"] < 20.0 and slippery["lower_moved_mm"] > 40
+    else:                        # measured 0.0 / 0.0 mm
+        assert grippy["lower_moved_mm"] < 0.5 and slippery["lower_moved_mm"] < 0.5

@@ -19,6 +19,18 @@ without the skip and without the doubled impulse (app/engine.py), on which the
 overhanging sheet rests too, ~4 mm up: the lower sheet now takes the reaction and is
 pressed ~0.5 mm deeper into the table's margin. `probe(material=...)` takes any cloth
 (e.g. a weaker repulsion: tests/test_fold.py).
+The drag probe: the upper sheet, resting on the lower one, is pulled by one edge across it
+(6 cm in 2 s) while the lower one lies on a table of a chosen friction. By Coulomb the
+lower sheet stays put while the cloth-on-cloth friction (0.25 x the upper sheet's
+weight) is less than the table's (the towel's 0.5 x table friction x both sheets'
+weight: table friction above ~0.22), and slides on a more slippery table. PyPI's wheel
+never moves it, whatever the table (it touches the table, so it takes no cloth impulse);
+the engine build lets it creep on a grippy table (8.9 mm on 1.0, 10.2 on 0.3; slides on
+0.1), because cloth-on-cloth impulses are applied after the contact solve, where the
+table's friction never meets them. A build that gives back what the table's friction
+could still take holds it (0.0 mm on 1.0, slides on 0.1) but folds no better, so it is
+not what `run.py engine build` makes (docs/folding.md, session 22; its patch is
+docs/engine/cloth4-static-friction.patch).
 Re-run after a PyBullet upgrade.
 """
 from __future__ import annotations
@@ -52,9 +64,32 @@ def _sheet_obj(path: Path, nodes: int, z: float, offset: float) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def _heights(cid: int, body: int) -> np.ndarray:
+def _world(cid: int, table_friction: float) -> int:
+    p.resetSimulation(p.RESET_USE_DEFORMABLE_WORLD, physicsClientId=cid)
+    p.setGravity(0, 0, -9.81, physicsClientId=cid)
+    p.setTimeStep(1 / HZ, physicsClientId=cid)
+    box = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.4, 0.4, 0.02], physicsClientId=cid)
+    table = p.createMultiBody(0, box, -1, [0, 0, -0.02], physicsClientId=cid)
+    p.changeDynamics(table, -1, lateralFriction=table_friction, physicsClientId=cid)
+    return table
+
+
+def _sheets(cid: int, specs, material: TowelConfig) -> list[int]:
+    """(name, nodes per side, height, offset) each: flat sheets of the towel's cloth."""
+    bodies = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, nodes, z, offset in specs:
+            path = Path(tmp) / f"{name}.obj"
+            _sheet_obj(path, nodes, z, offset)
+            bodies.append(p.loadSoftBody(str(path), basePosition=[0, 0, 0], scale=1,
+                                         mass=NODE_MASS_KG * nodes * nodes, physicsClientId=cid,
+                                         **cloth_material(material)))
+    return bodies
+
+
+def _nodes(cid: int, body: int) -> np.ndarray:
     _, nodes = p.getMeshData(body, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=cid)
-    return np.asarray(nodes)[:, 2]
+    return np.asarray(nodes)
 
 
 def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True, material: TowelConfig = TOWEL) -> dict:
@@ -64,24 +99,12 @@ def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True, material
     upper_nodes = NODES if overhang else NODES - 1
     cid = p.connect(p.DIRECT)
     try:
-        p.resetSimulation(p.RESET_USE_DEFORMABLE_WORLD, physicsClientId=cid)
-        p.setGravity(0, 0, -9.81, physicsClientId=cid)
-        p.setTimeStep(1 / HZ, physicsClientId=cid)
-        box = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.4, 0.4, 0.02], physicsClientId=cid)
-        table = p.createMultiBody(0, box, -1, [0, 0, -0.02], physicsClientId=cid)
-        p.changeDynamics(table, -1, lateralFriction=1.0, physicsClientId=cid)
-        sheets = []
-        with tempfile.TemporaryDirectory() as tmp:
-            for name, nodes, z, offset in (("lower", NODES, MARGIN_M, 0.0),
-                                           ("upper", upper_nodes, MARGIN_M + START_GAP_M, offset_m)):
-                path = Path(tmp) / f"{name}.obj"
-                _sheet_obj(path, nodes, z, offset)
-                sheets.append(p.loadSoftBody(str(path), basePosition=[0, 0, 0], scale=1,
-                                             mass=NODE_MASS_KG * nodes * nodes, physicsClientId=cid,
-                                             **cloth_material(material)))
+        _world(cid, table_friction=1.0)
+        sheets = _sheets(cid, (("lower", NODES, MARGIN_M, 0.0),
+                               ("upper", upper_nodes, MARGIN_M + START_GAP_M, offset_m)), material)
         for _ in range(int(seconds * HZ)):
             p.stepSimulation(physicsClientId=cid)
-        lower, upper = (_heights(cid, body) for body in sheets)
+        lower, upper = (_nodes(cid, body)[:, 2] for body in sheets)
     finally:
         p.disconnect(cid)
     separation = float(upper.mean() - lower.mean())
@@ -89,10 +112,46 @@ def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True, material
             "lowest_upper_node_mm": round(float(upper.min()) * 1000, 2), "held": separation >= SUPPORTED_M}
 
 
-def run_cloth_contact_bench(offsets_mm: tuple[float, ...] = (0, 3, 6, 9, 14)) -> dict:
+def drag_probe(table_friction: float, pull_m: float = 0.06, seconds: float = 2.0) -> dict:
+    """The upper sheet (7 x 7), settled on the lower one (8 x 8) for 1 s, is pulled by its
+    +x edge along +x by `pull_m` in `seconds`; how far the lower sheet moves on a table of
+    `table_friction` (the towel's friction 0.5 times it is what the cloth meets)."""
+    cid = p.connect(p.DIRECT)
+    try:
+        _world(cid, table_friction)
+        lower, upper = _sheets(cid, (("lower", NODES, MARGIN_M, 0.0),
+                                     ("upper", NODES - 1, MARGIN_M + START_GAP_M, 0.0)), TOWEL)
+        for _ in range(HZ):
+            p.stepSimulation(physicsClientId=cid)
+        low0, up0 = _nodes(cid, lower), _nodes(cid, upper)
+        n = NODES - 1
+        edge = [row * n + n - 1 for row in range(n)]
+        start = np.array([up0[edge, 0].mean(), 0.0, 0.08])   # 8 cm above: the anchors hold the edge where it lies
+        ball = p.createCollisionShape(p.GEOM_SPHERE, radius=0.005, physicsClientId=cid)
+        handle = p.createMultiBody(0.05, ball, -1, start.tolist(), physicsClientId=cid)
+        p.setCollisionFilterGroupMask(handle, -1, 0, 0, physicsClientId=cid)
+        drive = p.createConstraint(handle, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], start.tolist(),
+                                   physicsClientId=cid)
+        for node in edge:
+            p.createSoftBodyAnchor(upper, node, handle, -1, physicsClientId=cid)
+        steps = int(seconds * HZ)
+        for k in range(1, steps + 1):
+            target = start + [pull_m * k / steps, 0.0, 0.0]
+            p.changeConstraint(drive, target.tolist(), maxForce=50, physicsClientId=cid)
+            p.stepSimulation(physicsClientId=cid)
+        low1, up1 = _nodes(cid, lower), _nodes(cid, upper)
+    finally:
+        p.disconnect(cid)
+    return {"table_friction": table_friction, "upper_moved_mm": round(float((up1 - up0)[:, 0].mean()) * 1000, 1),
+            "lower_moved_mm": round(float(np.linalg.norm((low1 - low0).mean(axis=0)[:2])) * 1000, 2)}
+
+
+def run_cloth_contact_bench(offsets_mm: tuple[float, ...] = (0, 3, 6, 9, 14),
+                            table_frictions: tuple[float, ...] = (1.0, 0.3, 0.1)) -> dict:
     cell_mm = SIZE_M / (NODES - 1) * 1000
     return {"engine": engine_version(), "node_spacing_mm": round(cell_mm, 1), "margin_mm": MARGIN_M * 1000,
-            "probes": [probe(offset / 1000, overhang=overhang) for overhang in (True, False) for offset in offsets_mm]}
+            "probes": [probe(offset / 1000, overhang=overhang) for overhang in (True, False) for offset in offsets_mm],
+            "drags": [drag_probe(mu) for mu in table_frictions]}
 
 
 def format_report(result: dict) -> str:
@@ -103,4 +162,9 @@ def format_report(result: dict) -> str:
     for r in result["probes"]:
         lines.append(f"{'8 x 8' if r['overhang'] else '7 x 7':>6} {r['offset_mm']:>10} {r['separation_mm']:>14} "
                      f"{r['lowest_upper_node_mm']:>21}  {'yes' if r['held'] else 'no (fell through)'}")
+    lines += ["", "Drag: the 7 x 7 sheet pulled 6 cm across the 8 x 8 one in 2 s; by Coulomb the lower sheet stays "
+                  "while 0.25 x the upper's weight < 0.5 x table friction x both weights, so for table friction above ~0.22:",
+              f"{'table friction':>15} {'upper moved mm':>15} {'lower moved mm':>15}"]
+    for r in result.get("drags", []):
+        lines.append(f"{r['table_friction']:>15} {r['upper_moved_mm']:>15} {r['lower_moved_mm']:>15}")
     return "\n".join(lines)
