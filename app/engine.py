@@ -20,9 +20,10 @@ with friction, as for any cloth on it) takes the reaction. It is not the only so
 a two-layer stack touching only the table still slid 4-7 cm in 2 s after fold 2
 (docs/folding.md), and a layer on the table creeps under cloth sliding over it where the
 table's friction would hold it (Bullet applies cloth-on-cloth impulses after its contact
-solve: `bench cloth_contact`; a build that mends it, not kept, is in docs/engine/). A towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth
-contact and simulates identically; the wheel stays the default install: the build takes
-4 minutes on an idle 2-core machine.
+solve: `bench cloth_contact`; a build that mends it, not kept, is in docs/engine/). A
+towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth contact and
+simulates identically; the wheel stays the default install: the build takes 4 minutes
+on an idle 2-core machine.
 
 The build carries a local version label (`3.2.7+bhg6.cloth2`), which trial batches
 record (`batch.json`: `engine`) so that results from different engines never mix.

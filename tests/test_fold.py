@@ -231,7 +231,7 @@ def test_a_cloth_dragged_across_another_on_the_table_moves_it_as_each_engine_doe
     grippy, slippery = drag_probe(1.0), drag_probe(0.02)
     for r in (grippy, slippery):
         assert r["upper_moved_mm"] > 40   # the pull drags the upper sheet (6 cm asked)
-    if cloth_layers_patched():   # measured 8.8 / 55 mm
+    if cloth_layers_patched():   # measured 8.9 / 55 mm
         assert 3.0 < grippy["lower_moved_mm"] < 20.0 and slippery["lower_moved_mm"] > 40
     else:                        # measured 0.0 / 0.0 mm
         assert grippy["lower_moved_mm"] < 0.5 and slippery["lower_moved_mm"] < 0.5
