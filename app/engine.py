@@ -1,32 +1,31 @@
 """Which physics engine runs the simulation, and a build of PyBullet whose cloth
-layers rest on each other and push each other by equal and opposite impulses
-(`run.py engine`).
+layers rest on each other, push each other by equal and opposite impulses and hold
+each other by friction inside the contact solve (`run.py engine`).
 
 PyBullet 3.2.7 (the PyPI wheel) resolves cloth-on-cloth contact with repulsion and
-friction impulses between a node and a face (`btSoftBody::applyRepulsionForce`), and
-skips a side that touches a rigid body ("constrained"), giving the other side twice
-the impulse instead. Its deformable world touches cloth to rigid bodies through faces
-only, and a face near one marks all three of its nodes as touching it, so:
+friction impulses between a node and a face (`btSoftBody::applyRepulsionForce`),
+applied after its contact solve, and skips a side that touches a rigid body
+("constrained"), giving the other side twice the impulse instead. Its deformable world
+touches cloth to rigid bodies through faces only, and a face near one marks all three
+of its nodes as touching it, so:
 1. a folded towel's upper layer, which meets the table at the crease, gets no push
    from the layer under it there and sinks through it, row after row (docs/folding.md;
    `bench cloth_contact`);
 2. where the lower layer touches the table, the upper layer's nodes take a doubled
    impulse and the lower layer none: momentum is made from nothing, and a folded
-   towel left alone on the table slid on by itself, 11-27 cm in a few seconds
-   (docs/folding.md, `fold_towel` seeds 6 and 16 of fold 1, fold 2 on seeds 0-3).
-The build changes two lines: neither side is ever skipped, and neither impulse
-doubled, so each contact's impulses sum to zero and the table's own contact (solved
-with friction, as for any cloth on it) takes the reaction. It is not the only source:
-a two-layer stack touching only the table still slid 4-7 cm in 2 s after fold 2
-(docs/folding.md), and a layer on the table creeps under cloth sliding over it where the
-table's friction would hold it (Bullet applies cloth-on-cloth impulses after its contact
-solve: `bench cloth_contact`; a build that mends it, not kept, is in docs/engine/). A
-towel without self-collision (pick_towel, pass_towel) has no cloth-on-cloth contact and
-simulates identically; the wheel stays the default install: the build takes 4 minutes
-on an idle 2-core machine.
+   towel left alone on the table slid on by itself, 11-27 cm in a few seconds;
+3. the table's friction never meets the cloth's own impulses (they come after the
+   solve), so a layer on the table is dragged by cloth sliding over it where Coulomb
+   holds it, and a second fold dragged the stack it was laid on by 3-13 cm.
+The build (app/engine_edits.py) skips and doubles nothing (1, 2), and solves cloth on
+cloth with the rest of the contacts as an inelastic contact with Coulomb friction (3),
+with a constraint class Bullet has but never uses. A towel without self-collision
+(pick_towel, pass_towel) has no cloth-on-cloth contact and simulates identically; the
+wheel stays the default install: the build takes 4 minutes on an idle 2-core machine.
 
-The build carries a local version label (`3.2.7+bhg6.cloth2`), which trial batches
+The build carries a local version label (`3.2.7+bhg6.cloth5`), which trial batches
 record (`batch.json`: `engine`) so that results from different engines never mix.
+Earlier labels: `cloth2` (1 and 2 only), `cloth1` (part of 1; docs/folding.md).
 """
 from __future__ import annotations
 
@@ -38,18 +37,11 @@ from importlib import metadata
 from pathlib import Path
 
 from app.cli_args import Parser, UsageError, writable_folder
+from app.engine_edits import EDITS
 
 BASE_VERSION = "3.2.7"
-LABEL = "bhg6.cloth2"
+LABEL = "bhg6.cloth5"
 PATCHED_VERSION = f"{BASE_VERSION}+{LABEL}"
-HEADER = "src/BulletSoftBody/btSoftBody.h"
-# (original line, replacement), each found exactly once in HEADER.
-EDITS = (
-    ("int face_penetration = 0, node_penetration = node->m_constrained;",
-     "int face_penetration = 0, node_penetration = 0;  // bhg6: a node touching a rigid body still takes its impulse"),
-    ("face_penetration |= face->m_n[i]->m_constrained;",
-     "face_penetration |= 0;  // bhg6: so does a face: equal and opposite, never doubled"),
-)
 SETUP_VERSION = f"version='{BASE_VERSION}',"
 
 
@@ -58,7 +50,7 @@ class EngineBuildError(Exception):
 
 
 def engine_version() -> str:
-    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth2' for our build."""
+    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth5' for our build."""
     try:
         return metadata.version("pybullet")
     except metadata.PackageNotFoundError:
@@ -70,17 +62,19 @@ def cloth_layers_patched() -> bool:
 
 
 def patch_source(root: Path) -> None:
-    """Apply the change to an unpacked PyBullet source tree (and label its version).
+    """Apply the changes to an unpacked PyBullet source tree (and label its version).
     Refuses, naming the file, if the source is not the one the change was written for."""
     edits = []
-    for relative, changes in ((HEADER, EDITS), ("setup.py", ((SETUP_VERSION, f"version='{PATCHED_VERSION}',"),))):
+    files = {**EDITS, "setup.py": ((SETUP_VERSION, f"version='{PATCHED_VERSION}',"),)}
+    for relative, changes in files.items():
         path = root / relative
         if not path.exists():
             raise EngineBuildError(f"{path} is missing: not a PyBullet {BASE_VERSION} source tree")
         text = path.read_text()
         for old, new in changes:
             if text.count(old) != 1:
-                raise EngineBuildError(f"{path}: expected exactly one '{old}' (PyBullet {BASE_VERSION}); "
+                first_line = old.strip().splitlines()[0]
+                raise EngineBuildError(f"{path}: expected exactly one '{first_line}' (PyBullet {BASE_VERSION}); "
                                        "the source differs, so nothing was changed")
             text = text.replace(old, new)
         edits.append((path, text))
@@ -110,7 +104,7 @@ def build(wheel_dir: Path, install: bool = True) -> Path:
             archive.extractall(tmp, **safe)
         root = tmp / f"pybullet-{BASE_VERSION}"
         patch_source(root)
-        print(f"patched {HEADER} and labelled the version {PATCHED_VERSION}; compiling (~4 min on 2 idle cores)",
+        print(f"patched {', '.join(EDITS)} and labelled the version {PATCHED_VERSION}; compiling (~4 min on 2 idle cores)",
               flush=True)
         _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(wheel_dir), str(root)],
              "building the wheel")
@@ -136,8 +130,8 @@ def restore_wheel() -> None:
 def engine_main(argv: list[str]) -> int:
     """`run.py engine status|build|restore`."""
     p = Parser(prog="run.py engine", description="Which PyBullet runs the simulation; build and install the one "
-               "whose cloth layers rest on each other (app/engine.py: two lines of Bullet changed; ~4 min to "
-               "compile on 2 cores), or go back to PyPI's wheel.")
+               "whose cloth layers rest on each other and hold each other by friction (app/engine_edits.py; "
+               "~4 min to compile on 2 cores), or go back to PyPI's wheel.")
     p.add_argument("action", choices=("status", "build", "restore"))
     p.add_argument("--wheel-dir", metavar="DIR", default="results/engine",
                    help="build: where the wheel is written (default results/engine)")

@@ -1,45 +1,50 @@
-"""The engine build's source change (app/engine.py) applies exactly, and only where meant."""
+"""The engine build's source changes (app/engine_edits.py) apply exactly, and only where meant."""
 import pytest
 
 from app import engine
 from app.engine import EngineBuildError, patch_source
+from app.engine_edits import PROJECTION, SOFT_BODY, WORLD
 
 
-ORIGINALS = tuple(old for old, _ in engine.EDITS)
-
-
-def _tree(tmp_path, header_lines=ORIGINALS, setup_line=engine.SETUP_VERSION):
-    header = tmp_path / engine.HEADER
-    header.parent.mkdir(parents=True)
-    body = "".join(f"\t\t\t{line}\n" for line in header_lines)
-    header.write_text(f"void applyRepulsionForce() {{\n{body}\t\t\tfor (;;) {{}}\n}}\n")
+def _tree(tmp_path, originals=None, setup_line=engine.SETUP_VERSION):
+    """A stand-in source tree: each file holds its originals between lines of its own."""
+    originals = originals or {name: [old for old, _ in changes] for name, changes in engine.EDITS.items()}
+    for name, texts in originals.items():
+        path = tmp_path / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("// kept\n" + "\n// kept\n".join(texts) + "\n// kept\n")
     (tmp_path / "setup.py").write_text(f"setup(\n    name='pybullet',\n    {setup_line}\n)\n")
-    return header
 
 
-def test_the_patch_changes_the_two_lines_and_labels_the_version(tmp_path):
-    header = _tree(tmp_path)
+def test_the_patch_changes_what_it_names_and_labels_the_version(tmp_path):
+    _tree(tmp_path)
     patch_source(tmp_path)
-    text = header.read_text()
-    assert not any(old in text for old in ORIGINALS)
-    assert "node_penetration = 0;" in text and "face_penetration |= 0;" in text
-    assert text.count("\n") == 5   # two lines replaced, nothing added
+    for name, changes in engine.EDITS.items():
+        text = (tmp_path / name).read_text()
+        for old, new in changes:
+            assert new in text and (old in new or old not in text)
+        assert text.startswith("// kept\n") and text.count("// kept\n") == len(changes) + 1
     assert f"version='{engine.PATCHED_VERSION}'," in (tmp_path / "setup.py").read_text()
+    # The cloth-on-cloth contact joins the solve: found before it, and handed to it.
+    world = (tmp_path / WORLD).read_text()
+    assert world.index("performDeformableCollisionDetection();") < world.index("solveConstraints(timeStep);")
+    assert "m_deformableConstraints[i].push_back" in (tmp_path / PROJECTION).read_text()
 
 
 def test_a_source_that_differs_is_refused_and_left_alone(tmp_path):
-    header = _tree(tmp_path, header_lines=(ORIGINALS[0], "face_penetration |= face->m_constrained;"))
-    before = header.read_text()
+    originals = {name: [old for old, _ in changes] for name, changes in engine.EDITS.items()}
+    originals[SOFT_BODY][1] = "face_penetration |= face->m_constrained;"   # not the 3.2.7 line
+    _tree(tmp_path, originals)
+    before = {name: (tmp_path / name).read_text() for name in originals}
     with pytest.raises(EngineBuildError, match="source differs"):
         patch_source(tmp_path)
-    assert header.read_text() == before
+    assert {name: (tmp_path / name).read_text() for name in originals} == before   # no file half-patched
     other = tmp_path / "other"
-    other.mkdir()
-    header = _tree(other, setup_line="version='3.2.6',")    # the header matches, the version does not
-    before = header.read_text()
+    _tree(other, setup_line="version='3.2.6',")    # the sources match, the version does not
+    before = {name: (other / name).read_text() for name in originals}
     with pytest.raises(EngineBuildError, match="setup.py"):
         patch_source(other)
-    assert header.read_text() == before
+    assert {name: (other / name).read_text() for name in originals} == before
     with pytest.raises(EngineBuildError, match="missing"):
         patch_source(tmp_path / "elsewhere")
 

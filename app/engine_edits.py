@@ -1,0 +1,137 @@
+"""The source changes of this project's PyBullet build, as data (app/engine.py applies them).
+
+`EDITS`: file under the PyBullet 3.2.7 source tree -> (original text, replacement) pairs,
+each original found exactly once in its file. Two changes:
+
+1. The repulsion Bullet applies between cloth layers after its contact solve
+   (`btSoftBody::applyRepulsionForce`) skips a side that touches a rigid body and
+   doubles the other side's impulse; here neither side is skipped nor doubled (build
+   `cloth2`, docs/folding.md).
+2. Cloth on cloth (a node against a face of the same or another cloth) joins the contact
+   solve, with the cloth's contacts against rigid bodies and its anchors, as an inelastic
+   contact with Coulomb friction (build `cloth5`). Bullet 3.2.7 finds these contacts only
+   after its solve and applies their impulses there once each, so the table's friction
+   never met them: a layer on the table was dragged by cloth sliding over it where
+   Coulomb holds it (`bench cloth_contact`: 8.9 mm on `cloth2`, 1.2 mm here), and a
+   second fold dragged the stack it was laid on (docs/folding.md, session 23). Bullet
+   has the pieces: a face-node contact constraint class and the places in its solver
+   that would call it, never filled; its own `solveConstraint` lets the normal impulse
+   pull, so ours replaces it (accumulated impulses, the normal one never negative, the
+   friction within mu times it). The repulsion of change 1 still runs after the solve
+   and keeps the layers apart by their margins.
+"""
+
+SOFT_BODY = "src/BulletSoftBody/btSoftBody.h"
+WORLD = "src/BulletSoftBody/btDeformableMultiBodyDynamicsWorld.cpp"
+PROJECTION = "src/BulletSoftBody/btDeformableContactProjection.cpp"
+CONSTRAINT = "src/BulletSoftBody/btDeformableContactConstraint.cpp"
+
+_REPULSION = (
+    ("int face_penetration = 0, node_penetration = node->m_constrained;",
+     "int face_penetration = 0, node_penetration = 0;  // bhg6: a node touching a rigid body still takes its impulse"),
+    ("face_penetration |= face->m_n[i]->m_constrained;",
+     "face_penetration |= 0;  // bhg6: so does a face: equal and opposite, never doubled"),
+)
+
+_FIND_BEFORE_SOLVE = ((
+    """	btMultiBodyDynamicsWorld::calculateSimulationIslands();
+
+	beforeSolverCallbacks(timeStep);
+
+	// ///solve contact constraints and then deformable bodies momemtum equation
+	solveConstraints(timeStep);
+
+	afterSolverCallbacks(timeStep);
+
+	performDeformableCollisionDetection();
+""",
+    """	btMultiBodyDynamicsWorld::calculateSimulationIslands();
+
+	// bhg6: cloth-on-cloth contacts are found before the contact solve, which holds them too
+	performDeformableCollisionDetection();
+
+	beforeSolverCallbacks(timeStep);
+
+	// ///solve contact constraints and then deformable bodies momemtum equation
+	solveConstraints(timeStep);
+
+	afterSolverCallbacks(timeStep);
+"""),)
+
+_FACE_RIGID_SET = """			btDeformableFaceRigidContactConstraint constraint(contact, infoGlobal, m_useStrainLimiting);
+			m_faceRigidConstraints[i].push_back(constraint);
+		}
+"""
+_SET_FACE_NODE = ((_FACE_RIGID_SET, _FACE_RIGID_SET + """
+		// bhg6: Deformable Node vs. Deformable Face, in the solve. An impulse P on the node
+		// is met by -P at the face point, shared by the face's nodes by barycentric weight:
+		// the face point's inverse mass is sum(w_k^2 im_k), and node k takes w_k im_k / that.
+		for (int j = 0; j < psb->m_faceNodeContacts.size(); ++j)
+		{
+			btSoftBody::DeformableFaceNodeContact& contact = psb->m_faceNodeContacts[j];
+			const btVector3& w = contact.m_bary;
+			btScalar imf = 0;
+			for (int k = 0; k < 3; ++k)
+				imf += w[k] * w[k] * contact.m_face->m_n[k]->m_im;
+			const btScalar im = contact.m_node->m_im + imf;
+			if (!(im > 0))
+				continue;
+			contact.m_imf = imf;
+			for (int k = 0; k < 3; ++k)
+				contact.m_weights[k] = imf > 0 ? w[k] * contact.m_face->m_n[k]->m_im / imf : 0;
+			contact.m_c0 = 1 / im;
+			btDeformableFaceNodeContactConstraint constraint(contact, infoGlobal);
+			m_deformableConstraints[i].push_back(constraint);
+		}
+"""),)
+
+_GET_DV = "btVector3 btDeformableFaceNodeContactConstraint::getDv(const btSoftBody::Node* n) const\n{"
+_APPLY = "void btDeformableFaceNodeContactConstraint::applyImpulse(const btVector3& impulse)"
+_FACE_NODE_SOLVE = ((_GET_DV, """// bhg6: the face-node contact as this build solves it. m_total_normal_dv and m_total_tangent_dv
+// hold the impulse P the node has taken so far (the face point -P), not a velocity change.
+btVector3 btDeformableFaceNodeContactConstraint::getDv(const btSoftBody::Node* n) const
+{
+	const btVector3 p = m_total_normal_dv + m_total_tangent_dv;
+	if (n == m_node)
+		return p * m_node->m_im;
+	const btSoftBody::DeformableFaceNodeContact* contact = getContact();
+	for (int k = 0; k < 3; ++k)
+		if (m_face->m_n[k] == n)
+			return -p * (contact->m_imf * contact->m_weights[k]);
+	return btVector3(0, 0, 0);
+}
+
+// An inelastic contact with Coulomb friction by accumulated impulses: the normal impulse
+// stops the node approaching the face and never pulls; the tangential one stops them
+// sliding while it stays within mu times the normal one, and slides at that bound beyond.
+btScalar btDeformableFaceNodeContactConstraint::solveConstraint(const btContactSolverInfo& infoGlobal)
+{
+	const btVector3& n = m_contact->m_normal;
+	const btVector3 vr = getVa() - getVb();
+	const btScalar vn = btDot(vr, n);
+	const btVector3 vt = vr - vn * n;
+	const btScalar c0 = m_contact->m_c0;
+	const btScalar pn = btDot(m_total_normal_dv, n);
+	const btScalar pnNew = btMax(pn - c0 * vn, btScalar(0));
+	btVector3 pt = m_total_tangent_dv - c0 * vt;
+	const btScalar limit = m_contact->m_friction * pnNew;
+	const btScalar ptNorm = pt.safeNorm();
+	m_static = ptNorm <= limit;
+	if (!m_static)
+		pt *= limit / ptNorm;
+	const btVector3 impulse = (pnNew - pn) * n + (pt - m_total_tangent_dv);
+	m_total_normal_dv = pnNew * n;
+	m_total_tangent_dv = pt;
+	applyImpulse(impulse);
+	return vn < 0 ? vn * vn : btScalar(0);
+}
+
+#if 0  // bhg6: Bullet's own two, never called in 3.2.7 (its normal impulse could pull)
+""" + _GET_DV), (_APPLY, "#endif\n\n" + _APPLY))
+
+EDITS = {
+    SOFT_BODY: _REPULSION,
+    WORLD: _FIND_BEFORE_SOLVE,
+    PROJECTION: _SET_FACE_NODE,
+    CONSTRAINT: _FACE_NODE_SOLVE,
+}
