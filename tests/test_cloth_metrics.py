@@ -69,3 +69,34 @@ def test_drift_counts_only_the_half_that_should_stay():
     slid = flat() + np.array([0.02, 0.0, 0.0])          # the whole cloth slid 2 cm
     assert stationary_drift(slid, flat(), N) == pytest.approx(0.02)
     assert stationary_drift(slid, flat(), N, "rows", "high") == pytest.approx(0.02)
+
+
+def _wrapped(s, radius, centre_z):
+    """A node `s` along the cloth from the crease, on the half that moves, laid over by an
+    ideal fold: round a half circle of `radius` (centred `centre_z` up), then back flat."""
+    arc = np.minimum(s, np.pi * radius) / radius
+    on_arc = s <= np.pi * radius
+    u = np.where(on_arc, -radius * np.sin(arc), s - np.pi * radius)
+    z = np.where(on_arc, centre_z - radius * np.cos(arc), centre_z + radius)
+    return u, z
+
+
+@pytest.mark.parametrize("ply_m, first, second", [(0.006, 0.933, 0.869), (0.004, 0.955, 0.911)])
+def test_an_ideal_second_fold_scores_lower_than_an_ideal_first_one(ply_m, first, second):
+    """The measure's ceiling for plies of real thickness (two collision margins: 6 mm for
+    fold_towel's 3 mm): an inextensible towel folded ideally, each crease a half circle.
+    A second fold wraps the outer ply round three plies' thickness, so its moved nodes land
+    short of their partners by pi x 1.5 plies and three plies up: the best a second fold of
+    this towel can score is 0.869, against 0.933 for the first (docs/folding.md)."""
+    nodes = flat()
+    half = nodes[:, 0] < 0                      # fold 1: the low-x half over the high
+    once = nodes.copy()
+    once[half, 0], once[half, 2] = _wrapped(-nodes[half, 0], ply_m / 2, 0.005 + ply_m / 2)
+    half = nodes[:, 1] < 0                      # fold 2: the low-y half over the high
+    twice = once.copy()
+    depth = once[half, 2] - 0.005               # 0 for the ply under, one ply for the one over it
+    twice[half, 1], twice[half, 2] = _wrapped(-nodes[half, 1], 1.5 * ply_m - depth, 0.005 + 1.5 * ply_m)
+    m1 = fold_metrics(once, nodes, grid_triangles(N), N, "columns", "low")
+    m2 = fold_metrics(twice, once, grid_triangles(N), N, "rows", "low")
+    assert m1.fold_performance == pytest.approx(first, abs=0.002) and m1.layer_pass_through == 0.0
+    assert m2.fold_performance == pytest.approx(second, abs=0.002) and m2.layer_pass_through == 0.0

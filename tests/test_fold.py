@@ -127,7 +127,11 @@ def test_a_pinch_that_holds_nothing_is_seen_tried_again_and_then_given_up():
     assert record.error is None, record.error
     m = record.metrics
     assert m["fold1_tries"] == 2 and m["fold1_pinch_holders"] == 0
-    assert record.status == "failure" and "sees no towel at the left and right gripper" in record.detail
+    # The left is always seen empty. On the engine build the right fingers, closed on a fold
+    # of cloth, carry some of it up by the pads' friction and the layers' (seed 1: cloth 10-14
+    # cm above the table at the top of the carry, the tool centre 6-7 cm), which the camera
+    # counts as held; on the wheel it is seen empty too.
+    assert record.status == "failure" and "sees no towel at the left" in record.detail
     assert m["fold1_done"] == 0.0 and not record.success   # the fold never finished
 
 
@@ -135,7 +139,7 @@ def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_res
     # PyPI's PyBullet lets parts of the laid half sink into the other (docs/folding.md): the
     # judge's layer check catches it. This project's engine build (`run.py engine build`)
     # keeps them apart, and there this fold passes the judge: measured seed 1, none through,
-    # 7.7 mm apart, mirror 0.816, drift 1.8 cm (the wheel: 14% through, mirror 0.814).
+    # 6.9 mm apart, mirror 0.805, drift 1.3 cm (the wheel: 14% through, mirror 0.814).
     # This trial's success includes its carry-away (which holds on both: next test).
     from app.engine import cloth_layers_patched
     record = folds[0]
@@ -158,7 +162,7 @@ def test_a_folded_towel_left_alone_stays_where_it_was_laid(folds):
     # Seed 6 on the first engine build (`cloth1`, which doubled a cloth-cloth impulse on one
     # side where the other side touched the table, and gave that side none): this fold
     # (mirror 0.82) slid away by itself once the grippers had left, 11 cm by the end of
-    # their rise and 27.5 cm by the judging. Measured since: 1.5 / 1.4 cm on the build
+    # their rise and 27.5 cm by the judging. Measured since: 1.6 / 1.6 cm on the build
     # (impulses equal and opposite, app/engine.py), 1.7 / 1.7 cm on the wheel.
     record = folds[2]
     assert record.error is None, record.error
@@ -169,8 +173,8 @@ def test_a_folded_towel_left_alone_stays_where_it_was_laid(folds):
 
 def test_the_carry_away_holds_the_towel_clear_only_when_lifted_above_its_hanging_length(folds):
     # One gripper holds the folded towel by one point; its layers open and it hangs 26-39 cm
-    # below the pinch. Measured, seed 1 lifted to 50 cm: lowest node 16.2 cm (build), 25.1
-    # (wheel); seed 6 lifted to 30 cm: 4.9 / 0.3 cm, still held (the judge wants >= 10 cm).
+    # below the pinch. Measured, seed 1 lifted to 50 cm: lowest node 24.4 cm (build), 25.1
+    # (wheel); seed 6 lifted to 30 cm: 3.2 / 0.3 cm, still held (the judge wants >= 10 cm).
     held, low = folds[0], folds[2]
     for record in (held, low):
         assert record.error is None, record.error
@@ -194,21 +198,20 @@ def test_pybullet_holds_a_cloth_layer_on_another_until_part_of_it_touches_the_ta
     from app.engine import cloth_layers_patched
     aligned, inside, overhanging = probe(0.0), probe(0.014, overhang=False), probe(0.014)
     patched = cloth_layers_patched()
-    # measured: 4.73 / 4.08 mm on the build (its lower sheet takes the reaction, pressed into the
-    # table's margin), 5.7 / 5.62 on the wheel
-    resting = (3.5, 6.5) if patched else (5.0, 6.5)
+    # measured: 5.39 / 5.4 mm on the build, 5.7 / 5.62 on the wheel
+    resting = (4.5, 6.5) if patched else (5.0, 6.5)
     for sheet in (aligned, inside):
         assert sheet["held"] and resting[0] < sheet["separation_mm"] < resting[1]
-    if patched:   # 3.89 mm: the fallen edge on the table, the rest on the lower sheet
-        assert overhanging["held"] and 3.5 < overhanging["separation_mm"] < 4.5
+    if patched:   # 4.81 mm: the fallen edge on the table, the rest on the lower sheet
+        assert overhanging["held"] and 3.5 < overhanging["separation_mm"] < 5.3
     else:         # 0.0 mm: sunk
         assert not overhanging["held"] and overhanging["lowest_upper_node_mm"] < 3.0
 
 
 def test_a_weaker_cloth_repulsion_lets_a_layer_sink_into_the_one_under_it():
     # TowelConfig.repulsion_stiffness reaches the engine: at a tenth of PyBullet's default
-    # (0.05 N/m) the upper sheet sinks (measured 0.0 mm apart on the wheel, 1.6 on the build),
-    # at the default it rests (5.7 / 4.8 mm).
+    # (0.05 N/m) the upper sheet sinks (measured 0.0 mm apart on the wheel, 2.1 on the build),
+    # at the default it rests (5.7 / 5.4 mm).
     import dataclasses
     from app.bench.cloth_contact_bench import TOWEL, probe
     weak = probe(0.0, material=dataclasses.replace(TOWEL, repulsion_stiffness=0.05))
@@ -217,21 +220,21 @@ def test_a_weaker_cloth_repulsion_lets_a_layer_sink_into_the_one_under_it():
     assert weak["separation_mm"] < default["separation_mm"] - 2.5
 
 
-def test_a_cloth_dragged_across_another_on_the_table_moves_it_as_each_engine_does_not_as_coulomb_says():
+def test_a_cloth_dragged_across_another_on_the_table_moves_it_as_coulomb_says_only_on_the_build():
     """bench cloth_contact's drag probe: the upper sheet pulled 6 cm across the lower one. By
     Coulomb the lower one stays on a grippy table (its friction 0.5 x both weights against the
-    layers' 0.25 x one) and slides on a slippery one. Neither engine does that: PyPI's wheel
-    never moves it (a node touching a rigid body takes no cloth impulse, app/engine.py); the
-    build lets it creep on the grippy table, because cloth-on-cloth impulses come after the
-    contact solve and the table's friction never meets them. The fold measurements rest on
-    this (docs/folding.md, session 22: a build that gives the table that friction back holds
-    the sheet, 0.0 mm, but folds no better). If this fails after a PyBullet upgrade, re-measure."""
+    layers' 0.25 x one) and slides on a slippery one. PyPI's wheel never moves it (a node
+    touching a rigid body takes no cloth impulse, app/engine.py). The build solves cloth on
+    cloth with the table's contacts (app/engine_edits.py) and does what Coulomb says; before
+    that (`cloth2`, impulses after the solve) the lower sheet crept 8.9 mm on the grippy table
+    and a second fold dragged the stack it was laid on (docs/folding.md, sessions 22-23). The
+    fold measurements rest on this: if it fails after a PyBullet upgrade, re-measure."""
     from app.bench.cloth_contact_bench import drag_probe
     from app.engine import cloth_layers_patched
     grippy, slippery = drag_probe(1.0), drag_probe(0.02)
     for r in (grippy, slippery):
         assert r["upper_moved_mm"] > 40   # the pull drags the upper sheet (6 cm asked)
-    if cloth_layers_patched():   # measured 8.9 / 55 mm
-        assert 3.0 < grippy["lower_moved_mm"] < 20.0 and slippery["lower_moved_mm"] > 40
+    if cloth_layers_patched():   # measured 1.2 / 52 mm (table friction 1.0 / 0.1)
+        assert grippy["lower_moved_mm"] < 3.0 and slippery["lower_moved_mm"] > 40
     else:                        # measured 0.0 / 0.0 mm
         assert grippy["lower_moved_mm"] < 0.5 and slippery["lower_moved_mm"] < 0.5

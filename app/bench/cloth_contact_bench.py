@@ -15,22 +15,20 @@ PyBullet always turns on face contact with rigid bodies), so once part of the up
 layer touches the table, its neighbours lose their support one after another. A folded
 towel's upper layer always touches the table along the crease: that is why the fold
 judge fails real folds on PyPI's wheel. `run.py engine build` installs a PyBullet
-without the skip and without the doubled impulse (app/engine.py), on which the
-overhanging sheet rests too, ~4 mm up: the lower sheet now takes the reaction and is
-pressed ~0.5 mm deeper into the table's margin. `probe(material=...)` takes any cloth
-(e.g. a weaker repulsion: tests/test_fold.py).
+without the skip and without the doubled impulse, which also solves cloth on cloth with
+the other contacts (app/engine_edits.py), on which the overhanging sheet rests too, 4.8 mm
+up (5.4 wholly over). `probe(material=...)` takes any cloth (e.g. a weaker repulsion:
+tests/test_fold.py).
 The drag probe: the upper sheet, resting on the lower one, is pulled by one edge across it
 (6 cm in 2 s) while the lower one lies on a table of a chosen friction. By Coulomb the
 lower sheet stays put while the cloth-on-cloth friction (0.25 x the upper sheet's
 weight) is less than the table's (the towel's 0.5 x table friction x both sheets'
 weight: table friction above ~0.22), and slides on a more slippery table. PyPI's wheel
-never moves it, whatever the table (it touches the table, so it takes no cloth impulse);
-the engine build lets it creep on a grippy table (8.9 mm on 1.0, 10.2 on 0.3; slides on
-0.1), because cloth-on-cloth impulses are applied after the contact solve, where the
-table's friction never meets them. A build that gives back what the table's friction
-could still take holds it (0.0 mm on 1.0, slides on 0.1) but folds no better, so it is
-not what `run.py engine build` makes (docs/folding.md, session 22; its patch is
-docs/engine/cloth4-static-friction.patch).
+never moves it, whatever the table (it touches the table, so it takes no cloth impulse).
+The engine build does what Coulomb says (1.2 mm on 1.0, 1.3 on 0.3, slides on 0.1); its
+earlier version (`cloth2`), which applied cloth-on-cloth impulses after the contact solve
+where the table's friction never met them, let it creep on a grippy table (8.9 mm on 1.0,
+10.2 on 0.3; docs/folding.md, sessions 22-23).
 Re-run after a PyBullet upgrade.
 """
 from __future__ import annotations
@@ -51,8 +49,7 @@ MARGIN_M = TOWEL.collision_margin_m
 NODE_MASS_KG = TOWEL.mass_kg / TOWEL.nodes_per_side ** 2
 START_GAP_M = 0.0065             # a little over two margins: starts just out of contact
 # The upper sheet counts as held if its mean stays a margin above the lower one's: a sunk
-# sheet ends ~0 mm above it; a resting one 3.7-6.5 mm (two margins on the wheel, less on the
-# engine build, whose lower sheet takes the reaction and is pressed into the table's margin).
+# sheet ends ~0 mm above it; a resting one 4.8-6.5 mm (about two margins on either engine).
 SUPPORTED_M = MARGIN_M
 
 
