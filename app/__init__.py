@@ -25,7 +25,16 @@ def _same_numeric_kernels_on_every_x86_machine() -> None:
     # (what most x86 servers since 2013 have). Only before numpy loads, only where the
     # CPU can run it, and never over a choice the user made.
     import sys
-    if "numpy" in sys.modules or not cpu_runs_haswell_kernels():
+    if not cpu_runs_haswell_kernels():
+        return
+    if "numpy" in sys.modules:
+        # Too late to choose: say so, or a script's trials differ from run.py's unseen
+        # (fold_towel seed 1, fold 1: mirror 0.820 against 0.805).
+        if "NPY_DISABLE_CPU_FEATURES" not in os.environ:
+            import warnings
+            warnings.warn("numpy was imported before app, so its kernels follow this CPU and trials may not "
+                          "come out as run.py's do: import app (or any part of it) before numpy",
+                          RuntimeWarning, stacklevel=3)
         return
     os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", _numpy_avx512_targets())
