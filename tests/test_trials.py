@@ -142,8 +142,8 @@ def test_numpy_takes_one_numeric_path_on_every_avx2_x86_machine():
     assert run("import app; " + bits) == run(bits, NPY_DISABLE_CPU_FEATURES=app._numpy_avx512_targets())
     assert run(chosen, OPENBLAS_CORETYPE="Zen", NPY_DISABLE_CPU_FEATURES="AVX512_SPR") == "Zen AVX512_SPR"
     # numpy loaded first keeps the CPU's kernels, and a script that does so is told.
-    late = subprocess.run([sys.executable, "-W", "always", "-c", "import numpy, app"], env=env, capture_output=True,
-                          text=True, check=True)
-    assert "numpy was imported before app" in late.stderr
-    assert "numpy was imported" not in subprocess.run([sys.executable, "-c", "import app, numpy"], env=env,
-                                                      capture_output=True, text=True, check=True).stderr
+    def warnings_of(code):
+        return subprocess.run([sys.executable, "-W", "always", "-c", code], env=env, capture_output=True, text=True,
+                              check=True).stderr
+    assert "numpy was imported before app" in warnings_of("import numpy, app")
+    assert "numpy was imported" not in warnings_of("import app, numpy")
