@@ -45,6 +45,30 @@ def test_perception_finds_both_edge_midpoints_within_a_centimetre(centre, yaw_de
     world.close()
 
 
+def test_perception_finds_an_edge_that_stands_above_the_rest_of_the_towel():
+    """A folded towel's laid-over edge stands 2-3 cm above the rest of it. Here the far edge
+    lies on a 2.5 cm bar: every edge pixel cut at one plane, the blob's median height, put it
+    ~2 cm too far from the camera; cut at its own height it lies within a centimetre."""
+    import pybullet as p
+    world = World()
+    size, height = (0.02, 0.25, 0.0125), 0.025
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=size, physicsClientId=world.cid)
+    look = p.createVisualShape(p.GEOM_BOX, halfExtents=size, rgbaColor=(0.5, 0.5, 0.5, 1), physicsClientId=world.cid)
+    table_top = SceneConfig().table.height_m
+    p.createMultiBody(0, shape, look, (0.60, 0.0, table_top + height / 2), physicsClientId=world.cid)
+    config = dataclasses.replace(SceneConfig(), towel=TowelConfig(centre_xy=(0.45, 0.0), drop_height_m=0.035,
+                                                                  settle_s=2.0),
+                                 camera=CameraConfig(depth_noise_std_m=0.011))
+    scene = build_scene(world, config, rng=np.random.default_rng(1))
+    nodes = scene.towel.node_positions()
+    far_edge = nodes[np.argsort(nodes[:, 0])[-scene.towel.n:]]
+    assert np.median(far_edge[:, 2]) - table_top > 0.02          # the edge does lie up on the bar
+    corners = detect_towel(scene.camera.capture()).corners_world
+    assert abs(corners[:, 0].max() - nodes[:, 0].max()) < 0.01
+    assert abs(corners[:, 0].min() - nodes[:, 0].min()) < 0.01
+    world.close()
+
+
 def test_the_video_weave_shows_only_in_video_frames(tmp_path):
     from app.sim.video import VideoRecorder
     world = World()

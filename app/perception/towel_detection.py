@@ -2,11 +2,14 @@
 
 1. capture the frame;  2. HSV mask of the towel's blue ([100,100,50]-[130,255,255]);
 3. region of interest: the largest blue blob;  4. Canny edges of the blob;
-5. 2.5D: the towel's surface height is the median height of the deprojected blob
-(thousands of pixels: the camera's depth noise averages out), each edge pixel's ray
-is cut with that plane, and the minimum-area rectangle of those points is fitted in
-metric table coordinates, where perspective no longer skews it (a rectangle fitted
-in the image is off by centimetres for an oblique head camera). Its side midpoints
+5. 2.5D: each edge pixel's ray is cut at the towel's height there, and the
+minimum-area rectangle of those points is fitted in metric table coordinates, where
+perspective no longer skews it (a rectangle fitted in the image is off by centimetres
+for an oblique head camera). The height at an edge pixel is the median depth-derived
+height of the blob's rim pixels within LOCAL_HEIGHT_PX of it, where that differs from
+the whole blob's median height by more than its noise, else that median: a folded
+towel's laid-over edge stands 2-3 cm above the rest, and one plane for all put it
+1-3 cm too far out. The rectangle lies at the blob's median height. Its side midpoints
 are the grasp points, moved `inset_m` into the towel, as the paper sets them "more
 inside the towel".
 Of the two pairs of opposite midpoints, the one spread widest across the robot (world
@@ -25,6 +28,7 @@ from app.sim.camera import RGBDFrame, deproject
 
 HSV_LOW = (100, 100, 50)
 HSV_HIGH = (130, 255, 255)
+LOCAL_HEIGHT_PX = 7   # ~3 cm at the towel: ~15 rim pixels, so 11 mm depth noise averages to ~4 mm
 
 
 @dataclass
@@ -64,10 +68,11 @@ def detect_towel(frame: RGBDFrame, inset_m: float = GRASP_INSET_M, keep_images: 
     roi = np.where(labels == blob, 255, 0).astype(np.uint8)
     edges = cv2.Canny(roi, 50, 150)
     edge_px = np.column_stack(np.nonzero(edges)[::-1]).astype(float)  # (u, v)
-    blob_px = np.column_stack(np.nonzero(roi)[::-1]).astype(float)
-    surface_z = float(np.median(deproject(frame, blob_px)[:, 2]))
-    on_plane = _rays_to_plane(frame, edge_px, surface_z)
-    rectangle = cv2.minAreaRect((on_plane[:, :2] * 1000).astype(np.float32))  # mm keeps cv2 precise
+    heights = np.where(roi > 0, deproject(frame)[:, 2].reshape(roi.shape), np.nan)
+    surface_z = float(np.nanmedian(heights))
+    rim = np.where(cv2.erode(roi, np.ones((3, 3), np.uint8)) > 0, np.nan, heights)
+    on_surface = _rays_to_heights(frame, edge_px, _local_heights(rim, edge_px, LOCAL_HEIGHT_PX, surface_z))
+    rectangle = cv2.minAreaRect((on_surface[:, :2] * 1000).astype(np.float32))  # mm keeps cv2 precise
     corners = cv2.boxPoints(rectangle) / 1000
     world_mid = [np.array([*(corners[i] + corners[(i + 1) % 4]) / 2, surface_z]) for i in range(4)]
     pairs = [(0, 2), (1, 3)]
@@ -91,8 +96,24 @@ def detect_towel(frame: RGBDFrame, inset_m: float = GRASP_INSET_M, keep_images: 
     return detection
 
 
-def _rays_to_plane(frame: RGBDFrame, pixels: np.ndarray, z: float) -> np.ndarray:
-    """World points where the pixels' viewing rays meet the horizontal plane at z."""
+def _local_heights(heights: np.ndarray, pixels: np.ndarray, radius: int, surface_z: float) -> np.ndarray:
+    """Each (u, v) pixel's height: the median of `heights` (NaN where not measured) in the
+    square of `radius` around it where that differs from `surface_z` by more than three of
+    its standard errors (from the square's own spread), else `surface_z`. The rectangle
+    hugs the extreme points, so noise left in every point's height would only widen it. The
+    rim, not the blob inside it: a crease's top stands higher than its outermost point."""
+    padded = np.pad(heights, radius, constant_values=np.nan)
+    windows = np.lib.stride_tricks.sliding_window_view(padded, (2 * radius + 1,) * 2)
+    u, v = pixels[:, 0].astype(int), pixels[:, 1].astype(int)
+    near = windows[v, u].reshape(len(pixels), -1)
+    median = np.nanmedian(near, axis=1)
+    spread = 1.4826 * np.nanmedian(np.abs(near - median[:, None]), axis=1)   # a robust standard deviation
+    standard_error = 1.25 * spread / np.sqrt(np.sum(np.isfinite(near), axis=1))
+    return np.where(np.abs(median - surface_z) > 3 * standard_error, median, surface_z)
+
+
+def _rays_to_heights(frame: RGBDFrame, pixels: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """World points where the pixels' viewing rays reach the heights z (one per pixel)."""
     k_inv = np.linalg.inv(frame.intrinsics)
     rays_cam = (k_inv @ np.column_stack([pixels + 0.5, np.ones(len(pixels))]).T).T
     rotation, origin = frame.world_from_camera[:3, :3], frame.world_from_camera[:3, 3]
