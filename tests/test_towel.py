@@ -48,7 +48,7 @@ def test_perception_finds_both_edge_midpoints_within_a_centimetre(centre, yaw_de
 def test_perception_finds_an_edge_that_stands_above_the_rest_of_the_towel():
     """A folded towel's laid-over edge stands 2-3 cm above the rest of it. Here the far edge
     lies on a 2.5 cm bar: every edge pixel cut at one plane, the blob's median height, put it
-    ~2 cm too far from the camera; cut at its own height it lies within a centimetre."""
+    33 mm too far from the camera; cut at its own height it lies within a centimetre (7 mm)."""
     import pybullet as p
     world = World()
     size, height = (0.02, 0.25, 0.0125), 0.025
