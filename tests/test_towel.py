@@ -6,9 +6,11 @@ import pytest
 
 from app.perception.towel_detection import detect_towel
 from app.sim.camera import CameraConfig
+from app.sim.props import Box
 from app.scene import SceneConfig, build_scene
 from app.sim.towel import TowelConfig
 from app.sim.world import World
+from app.spatial import Pose
 from app.trials.batch import BatchSpec, run_batch
 from app.trials.batch_folder import read_records
 from app.trials.registry import TaskRef
@@ -48,14 +50,11 @@ def test_perception_finds_both_edge_midpoints_within_a_centimetre(centre, yaw_de
 def test_perception_finds_an_edge_that_stands_above_the_rest_of_the_towel():
     """A folded towel's laid-over edge stands 2-3 cm above the rest of it. Here the far edge
     lies on a 2.5 cm bar: every edge pixel cut at one plane, the blob's median height, put it
-    33 mm too far from the camera; cut at its own height it lies within a centimetre (7 mm)."""
-    import pybullet as p
+    32 mm too far from the camera; cut at its own height it lies within a centimetre (7 mm)."""
     world = World()
-    size, height = (0.02, 0.25, 0.0125), 0.025
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=size, physicsClientId=world.cid)
-    look = p.createVisualShape(p.GEOM_BOX, halfExtents=size, rgbaColor=(0.5, 0.5, 0.5, 1), physicsClientId=world.cid)
+    bar = Box(size_m=(0.04, 0.5, 0.025), fixed=True, rgba=(0.5, 0.5, 0.5, 1.0))
     table_top = SceneConfig().table.height_m
-    p.createMultiBody(0, shape, look, (0.60, 0.0, table_top + height / 2), physicsClientId=world.cid)
+    bar.build(world.cid, Pose((0.60, 0.0, table_top + bar.rest_height_m)))
     config = dataclasses.replace(SceneConfig(), towel=TowelConfig(centre_xy=(0.45, 0.0), drop_height_m=0.035,
                                                                   settle_s=2.0),
                                  camera=CameraConfig(depth_noise_std_m=0.011))
