@@ -16,7 +16,9 @@ the towel before that fold, >= MIN_FOLD_PERFORMANCE; the half that should stay p
 moved <= MAX_DRIFT_M; the layers rest on each other (< MAX_PASS_THROUGH of mirrored
 pairs with the moved node below its partner, median separation within
 LAYER_SEPARATION_M); the record also says how far that half had moved after the
-pinch, the carry and the release (`fold1_drift_pinched_m`, ...) and how many grippers
+pinch, the carry and the release (`fold1_drift_pinched_m`, ...), where the mirror error
+sits (`fold1_edge_row_error_m`, `fold1_shift_along_fold_m`, `fold1_offset_along_line_m`:
+`cloth_metrics.mirror_error_by_row`) and how many grippers
 held the towel after the pinch (`fold1_pinch_holders`) and how many pinches were tried
 (`fold1_tries`, `carry_tries`). With `carry_away`: the lowest
 node >= MIN_CARRY_HEIGHT_M above the table, held (the pinch model's `holding`) by one
@@ -35,7 +37,7 @@ from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
 from app.gripper.layer_pinch import PinchRule
 from app.scene import TableConfig
-from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
+from app.sim.cloth_metrics import FoldMetrics, fold_metrics, mirror_error_by_row, stationary_drift
 from app.sim.towel import TowelConfig
 from app.spatial import Pose
 from app.task_api import Condition, Task, Verdict
@@ -224,6 +226,12 @@ class FoldTowel(Task):
                 continue
             m = fold_metrics(self.snapshots[key], self.snapshots[before], towel.triangles, towel.n, across, moving)
             metrics.update({f"{label}_{k}": v for k, v in m.as_dict().items()})
+            # Where the mirror error sits: the moving edge's row, and the moved half's mean
+            # offset from its partners along the fold (+ past, - short) and along the line.
+            rows = mirror_error_by_row(self.snapshots[key], self.snapshots[before], towel.n, across, moving)
+            metrics[f"{label}_edge_row_error_m"] = float(rows[0, 0])
+            metrics[f"{label}_shift_along_fold_m"] = float(rows[:, 1].mean())
+            metrics[f"{label}_offset_along_line_m"] = float(rows[:, 2].mean())
             # Where the stationary half's drift came from: the poke, the carry, the release.
             for stage in STAGES:
                 if f"{key} {stage}" in self.snapshots:

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from app.sim.cloth_metrics import fold_metrics, mirror_pairs, stationary_drift
+from app.sim.cloth_metrics import fold_metrics, mirror_error_by_row, mirror_pairs, stationary_drift
 from app.sim.towel import grid_triangles
 
 N, SIZE = 10, 0.30
@@ -100,3 +100,17 @@ def test_an_ideal_second_fold_scores_lower_than_an_ideal_first_one(ply_m, first,
     m2 = fold_metrics(twice, once, grid_triangles(N), N, "rows", "low")
     assert m1.fold_performance == pytest.approx(first, abs=0.002) and m1.layer_pass_through == 0.0
     assert m2.fold_performance == pytest.approx(second, abs=0.002) and m2.layer_pass_through == 0.0
+
+
+def test_the_error_by_row_says_which_rows_land_short_past_or_aside():
+    before = flat()
+    on_top = mirror_error_by_row(folded(0.006), before, N)
+    assert on_top == pytest.approx(np.tile([0.006, 0.0, 0.0, 0.006], (N // 2, 1)))
+    moved, partners = mirror_pairs(N, "columns", "low")
+    past = folded(0.006)
+    past[moved] += [0.02, 0.0, 0.0]       # the flap carried 2 cm too far, the high half's way
+    assert mirror_error_by_row(past, before, N)[:, 1] == pytest.approx(0.02)
+    edge = folded(0.006)
+    edge[0::N] += [-0.05, 0.03, 0.0]      # column 0, the moving edge: 5 cm short, 3 cm aside
+    rows = mirror_error_by_row(edge, before, N)
+    assert rows[0, 1:3] == pytest.approx([-0.05, 0.03]) and rows[1:, 1:3] == pytest.approx(0.0)

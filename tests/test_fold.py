@@ -112,6 +112,9 @@ def test_the_two_gripper_fold_lays_the_near_half_over_the_far_one(folds):
     assert m["fold1_pinch_holders"] == 2 and "fold2_pinch_holders" not in m
     assert m["fold1_tries"] == 1   # the head camera saw the towel in both grippers: no second try
     assert {"fold1_drift_carried_m", "fold1_drift_released_m"} <= set(m)
+    # Each part of the mirror error is no larger than the mean distance it is part of.
+    assert abs(m["fold1_shift_along_fold_m"]) < m["fold1_fold_error_m"]
+    assert m["fold1_offset_along_line_m"] < m["fold1_fold_error_m"] and m["fold1_edge_row_error_m"] > 0
 
 
 def test_a_pinch_that_holds_nothing_is_seen_tried_again_and_then_given_up():

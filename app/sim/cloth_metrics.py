@@ -10,6 +10,8 @@ are checked too: `layer_pass_through` is the fraction of pairs whose moved node 
 below its stationary partner, `layer_separation_m` the median height of moved nodes
 above their partners. `footprint_ratio` is the area the cloth covers seen from
 above over its flat area (about 0.5 after one fold, 0.25 after two).
+`mirror_error_by_row` splits the error by row of the moving half, edge to fold line:
+short, past or aside of the partners, or standing above them.
 
 Grid indices follow `Towel`: node k sits at row j = k // n (the towel's own y) and
 column i = k % n (its own x). A fold `across="columns"` mirrors column i onto column
@@ -93,3 +95,24 @@ def fold_metrics(nodes: np.ndarray, flat_nodes: np.ndarray, triangles: np.ndarra
         layer_pass_through=float(np.mean(height < 0.0)),
         layer_separation_m=float(np.median(height)),
         footprint_ratio=footprint_area(nodes, triangles) / footprint_area(flat_nodes, triangles))
+
+
+def mirror_error_by_row(nodes: np.ndarray, before: np.ndarray, n: int, across: str = "columns",
+                        moving: str = "low") -> np.ndarray:
+    """Where a fold's mirror error sits: (n // 2, 4) rows of the moving half, from its
+    edge to the fold line, each the mean over that row's nodes (m) of the distance to
+    the partner, the offset from it along the fold's direction (+: past it, farther from
+    the fold line; -: short of it), the offset along the fold line (its size) and the
+    height above it. The fold's direction is read from `before` (the cloth before this
+    fold): from the moving half's centre to the other's."""
+    moved, partners = mirror_pairs(n, across, moving)
+    direction = before[partners, :2].mean(axis=0) - before[moved, :2].mean(axis=0)
+    direction /= np.linalg.norm(direction)
+    along_line = np.array([-direction[1], direction[0]])
+    offset = nodes[moved] - nodes[partners]
+    columns = np.stack([np.linalg.norm(offset, axis=1), offset[:, :2] @ direction,
+                        np.abs(offset[:, :2] @ along_line), offset[:, 2]], axis=1)
+    j, i = np.divmod(moved, n)
+    index = i if across == "columns" else j
+    from_edge = index if moving == "low" else n - 1 - index
+    return np.array([columns[from_edge == row].mean(axis=0) for row in range(n // 2)])
