@@ -86,8 +86,8 @@ class FoldTowel(Task):
                   "closing pads (`PinchRule.stall_speed_m_s`); off: only within one ply's 10 mm, and fold 2's "
                   "pinch misses the two-ply strip on 2 of 10 seeds"),
         Condition("towel_nodes", 10, 6, 26, doc="nodes per side of the towel's grid (16 with towel_stiffness=25 "
-                  "folds twice better: the whole pipeline passed 2 of seeds 0-9, the default 0; ~3.7x the wall "
-                  "time; docs/folding.md)"),
+                  "folds the first fold better, the second about as well: the whole pipeline passed 0 of seeds "
+                  "0-9, as the default; ~2.4x the wall time; docs/folding.md)"),
         Condition("towel_stiffness", 40.0, 10.0, 80.0, doc="the towel's spring stiffness (a 16 x 16 towel at 40 "
                   "was dragged away on seed 2)"),
         Condition("towel_margin_mm", 3.0, 1.5, 5.0, "mm", doc="the towel's collision margin, about half a ply's "
