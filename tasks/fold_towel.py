@@ -18,7 +18,8 @@ pairs with the moved node below its partner, median separation within
 LAYER_SEPARATION_M); the record also says how far that half had moved after the
 pinch, the carry and the release (`fold1_drift_pinched_m`, ...), where the mirror error
 sits (`fold1_edge_row_error_m`, `fold1_shift_along_fold_m`, `fold1_offset_along_line_m`:
-`cloth_metrics.mirror_error_by_row`) and how many grippers
+`cloth_metrics.mirror_error_by_row`), how much of the mesh went through itself
+(`fold1_mesh_crossings`; recorded, not judged) and how many grippers
 held the towel after the pinch (`fold1_pinch_holders`) and how many pinches were tried
 (`fold1_tries`, `carry_tries`). With `carry_away`: the lowest
 node >= MIN_CARRY_HEIGHT_M above the table, held (the pinch model's `holding`) by one

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from app.sim.cloth_metrics import fold_metrics, mirror_error_by_row, mirror_pairs, stationary_drift
+from app.sim.cloth_metrics import fold_metrics, mesh_crossings, mirror_error_by_row, mirror_pairs, stationary_drift
 from app.sim.towel import grid_triangles
 
 N, SIZE = 10, 0.30
@@ -114,3 +114,15 @@ def test_the_error_by_row_says_which_rows_land_short_past_or_aside():
     edge[0::N] += [-0.05, 0.03, 0.0]      # column 0, the moving edge: 5 cm short, 3 cm aside
     rows = mirror_error_by_row(edge, before, N)
     assert rows[0, 1:3] == pytest.approx([-0.05, 0.03]) and rows[1:, 1:3] == pytest.approx(0.0)
+
+
+def test_mesh_crossings_see_a_cloth_that_went_through_itself():
+    tris = grid_triangles(N)
+    assert mesh_crossings(flat(), tris) == 0.0
+    assert mesh_crossings(folded(0.006), tris) == 0.0     # laid on top: no edge through a triangle
+    # The laid half tilted down through the other: its edges meet the lower half's triangles.
+    moved, partners = mirror_pairs(N, "columns", "low")
+    through = folded(0.006)
+    through[moved, 2] += 0.03 - 0.5 * (flat()[partners, 0] - flat()[partners, 0].min())
+    assert mesh_crossings(through, tris) > 0.05
+    assert fold_metrics(through, flat(), tris, N).mesh_crossings == mesh_crossings(through, tris)

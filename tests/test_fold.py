@@ -142,7 +142,8 @@ def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_res
     # PyPI's PyBullet lets parts of the laid half sink into the other (docs/folding.md): the
     # judge's layer check catches it. This project's engine build (`run.py engine build`)
     # keeps them apart, and there this fold passes the judge: measured seed 1, none through,
-    # 6.9 mm apart, mirror 0.805, drift 1.3 cm (the wheel: 14% through, mirror 0.814).
+    # 6.9 mm apart, mirror 0.805, drift 1.3 cm (the wheel: 14% through, mirror 0.814; 31 of
+    # the mesh's 261 edges through one of its triangles, the build 2).
     # This trial's success includes its carry-away (which holds on both: next test).
     from app.engine import cloth_layers_patched
     record = folds[0]
@@ -153,6 +154,8 @@ def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_res
         assert rests and record.success
     else:
         assert not rests and not record.success
+    # The same seen on the whole mesh: edges through its own triangles (build 0.8%, wheel 12%).
+    assert (m["fold1_mesh_crossings"] < 0.03) == cloth_layers_patched()
 
 
 def test_letting_go_high_above_the_cloth_folds_worse(folds):

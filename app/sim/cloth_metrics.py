@@ -11,7 +11,9 @@ below its stationary partner, `layer_separation_m` the median height of moved no
 above their partners. `footprint_ratio` is the area the cloth covers seen from
 above over its flat area (about 0.5 after one fold, 0.25 after two).
 `mirror_error_by_row` splits the error by row of the moving half, edge to fold line:
-short, past or aside of the partners, or standing above them.
+short, past or aside of the partners, or standing above them. `mesh_crossings` is the
+fraction of the cloth's mesh edges that pass through one of its own triangles: a cloth
+that went through itself somewhere (the layer check sees only mirrored pairs).
 
 Grid indices follow `Towel`: node k sits at row j = k // n (the towel's own y) and
 column i = k % n (its own x). A fold `across="columns"` mirrors column i onto column
@@ -34,6 +36,7 @@ class FoldMetrics:
     layer_pass_through: float
     layer_separation_m: float
     footprint_ratio: float
+    mesh_crossings: float
 
     def as_dict(self) -> dict[str, float]:
         return dict(self.__dict__)
@@ -94,7 +97,8 @@ def fold_metrics(nodes: np.ndarray, flat_nodes: np.ndarray, triangles: np.ndarra
         stationary_drift_m=stationary_drift(nodes, flat_nodes, n, across, moving),
         layer_pass_through=float(np.mean(height < 0.0)),
         layer_separation_m=float(np.median(height)),
-        footprint_ratio=footprint_area(nodes, triangles) / footprint_area(flat_nodes, triangles))
+        footprint_ratio=footprint_area(nodes, triangles) / footprint_area(flat_nodes, triangles),
+        mesh_crossings=mesh_crossings(nodes, triangles))
 
 
 def mirror_error_by_row(nodes: np.ndarray, before: np.ndarray, n: int, across: str = "columns",
@@ -116,3 +120,27 @@ def mirror_error_by_row(nodes: np.ndarray, before: np.ndarray, n: int, across: s
     index = i if across == "columns" else j
     from_edge = index if moving == "low" else n - 1 - index
     return np.array([columns[from_edge == row].mean(axis=0) for row in range(n // 2)])
+
+
+def mesh_crossings(nodes: np.ndarray, triangles: np.ndarray) -> float:
+    """Fraction of the mesh's edges that pass through a triangle sharing no node with them
+    (segment-triangle intersection): 0 for a cloth that never went through itself."""
+    triangles = np.asarray(triangles)
+    edges = np.unique(np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]),
+                              axis=1), axis=0)
+    start = nodes[edges[:, 0]][:, None, :]
+    along = (nodes[edges[:, 1]] - nodes[edges[:, 0]])[:, None, :]
+    corner = nodes[triangles[:, 0]][None]
+    side_1 = (nodes[triangles[:, 1]] - nodes[triangles[:, 0]])[None]
+    side_2 = (nodes[triangles[:, 2]] - nodes[triangles[:, 0]])[None]
+    # Moller-Trumbore: the edge's point at t in [0, 1] inside the triangle (u, v >= 0, u + v <= 1)
+    h = np.cross(along, side_2)
+    det = (side_1 * h).sum(-1)
+    parallel = np.abs(det) < 1e-12
+    det = np.where(parallel, 1.0, det)
+    s = start - corner
+    q = np.cross(s, side_1)
+    u, v, t = (s * h).sum(-1) / det, (along * q).sum(-1) / det, (side_2 * q).sum(-1) / det
+    hit = ~parallel & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
+    hit &= ~(edges[:, None, :, None] == triangles[None, :, None, :]).any(axis=(2, 3))
+    return float(hit.any(axis=1).mean())
