@@ -38,7 +38,7 @@ from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
 from app.gripper.layer_pinch import PinchRule
 from app.scene import TableConfig
-from app.sim.cloth_metrics import FoldMetrics, fold_metrics, mirror_error_by_row, stationary_drift
+from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
 from app.sim.towel import TowelConfig
 from app.spatial import Pose
 from app.task_api import Condition, Task, Verdict
@@ -227,12 +227,6 @@ class FoldTowel(Task):
                 continue
             m = fold_metrics(self.snapshots[key], self.snapshots[before], towel.triangles, towel.n, across, moving)
             metrics.update({f"{label}_{k}": v for k, v in m.as_dict().items()})
-            # Where the mirror error sits: the moving edge's row, and the moved half's mean
-            # offset from its partners along the fold (+ past, - short) and along the line.
-            rows = mirror_error_by_row(self.snapshots[key], self.snapshots[before], towel.n, across, moving)
-            metrics[f"{label}_edge_row_error_m"] = float(rows[0, 0])
-            metrics[f"{label}_shift_along_fold_m"] = float(rows[:, 1].mean())
-            metrics[f"{label}_offset_along_line_m"] = float(rows[:, 2].mean())
             # Where the stationary half's drift came from: the poke, the carry, the release.
             for stage in STAGES:
                 if f"{key} {stage}" in self.snapshots:

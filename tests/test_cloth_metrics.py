@@ -114,6 +114,9 @@ def test_the_error_by_row_says_which_rows_land_short_past_or_aside():
     edge[0::N] += [-0.05, 0.03, 0.0]      # column 0, the moving edge: 5 cm short, 3 cm aside
     rows = mirror_error_by_row(edge, before, N)
     assert rows[0, 1:3] == pytest.approx([-0.05, 0.03]) and rows[1:, 1:3] == pytest.approx(0.0)
+    m = fold_metrics(edge, before, grid_triangles(N), N)
+    assert (m.edge_row_error_m, m.shift_along_fold_m, m.offset_along_line_m) == pytest.approx(
+        (rows[0, 0], -0.01, 0.006))
 
 
 def test_mesh_crossings_see_a_cloth_that_went_through_itself():

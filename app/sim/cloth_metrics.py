@@ -37,6 +37,9 @@ class FoldMetrics:
     layer_separation_m: float
     footprint_ratio: float
     mesh_crossings: float
+    edge_row_error_m: float       # mirror_error_by_row's, summed up: the moving edge's row,
+    shift_along_fold_m: float     # the moved half's mean offset along the fold (+ past, - short)
+    offset_along_line_m: float    # and aside, along the fold line
 
     def as_dict(self) -> dict[str, float]:
         return dict(self.__dict__)
@@ -91,6 +94,7 @@ def fold_metrics(nodes: np.ndarray, flat_nodes: np.ndarray, triangles: np.ndarra
     error = float(np.linalg.norm(nodes[moved] - nodes[partners], axis=1).mean())
     flat_error = float(np.linalg.norm(flat_nodes[moved] - flat_nodes[partners], axis=1).mean())
     height = nodes[moved, 2] - nodes[partners, 2]
+    rows = mirror_error_by_row(nodes, flat_nodes, n, across, moving)
     return FoldMetrics(
         fold_error_m=error,
         fold_performance=1.0 - error / flat_error,
@@ -98,7 +102,10 @@ def fold_metrics(nodes: np.ndarray, flat_nodes: np.ndarray, triangles: np.ndarra
         layer_pass_through=float(np.mean(height < 0.0)),
         layer_separation_m=float(np.median(height)),
         footprint_ratio=footprint_area(nodes, triangles) / footprint_area(flat_nodes, triangles),
-        mesh_crossings=mesh_crossings(nodes, triangles))
+        mesh_crossings=mesh_crossings(nodes, triangles),
+        edge_row_error_m=float(rows[0, 0]),
+        shift_along_fold_m=float(rows[:, 1].mean()),
+        offset_along_line_m=float(rows[:, 2].mean()))
 
 
 def mirror_error_by_row(nodes: np.ndarray, before: np.ndarray, n: int, across: str = "columns",
