@@ -17,15 +17,18 @@ of its nodes as touching it, so:
 3. the table's friction never meets the cloth's own impulses (they come after the
    solve), so a layer on the table is dragged by cloth sliding over it where Coulomb
    holds it, and a second fold dragged the stack it was laid on by 3-13 cm.
-The build (app/engine_edits.py) skips and doubles nothing (1, 2), and solves cloth on
+4. the contact is a node against a face only, so two edges of the cloth (a crease over
+   a crease) pass through each other between their nodes.
+The build (app/engine_edits.py) skips and doubles nothing (1, 2), solves cloth on
 cloth with the rest of the contacts as an inelastic contact with Coulomb friction (3),
-with a constraint class Bullet has but never uses. A towel without self-collision
+with a constraint class Bullet has but never uses, and adds edge-against-edge contact,
+solved the same way (4). A towel without self-collision
 (pick_towel, pass_towel) has no cloth-on-cloth contact and simulates identically; the
 wheel stays the default install: the build takes 4 minutes on an idle 2-core machine.
 
-The build carries a local version label (`3.2.7+bhg6.cloth5`), which trial batches
+The build carries a local version label (`3.2.7+bhg6.cloth6`), which trial batches
 record (`batch.json`: `engine`) so that results from different engines never mix.
-Earlier labels: `cloth2` (1 and 2 only), `cloth1` (part of 1; docs/folding.md).
+Earlier labels: `cloth5` (1-3), `cloth2` (1 and 2 only), `cloth1` (part of 1; docs/folding.md).
 """
 from __future__ import annotations
 
@@ -40,7 +43,7 @@ from app.cli_args import Parser, UsageError, writable_folder
 from app.engine_edits import EDITS
 
 BASE_VERSION = "3.2.7"
-LABEL = "bhg6.cloth5"
+LABEL = "bhg6.cloth6"
 PATCHED_VERSION = f"{BASE_VERSION}+{LABEL}"
 SETUP_VERSION = f"version='{BASE_VERSION}',"
 
@@ -50,7 +53,7 @@ class EngineBuildError(Exception):
 
 
 def engine_version() -> str:
-    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth5' for our build."""
+    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth6' for our build."""
     try:
         return metadata.version("pybullet")
     except metadata.PackageNotFoundError:

@@ -1,7 +1,7 @@
 """The source changes of this project's PyBullet build, as data (app/engine.py applies them).
 
 `EDITS`: file under the PyBullet 3.2.7 source tree -> (original text, replacement) pairs,
-each original found exactly once in its file. Two changes:
+each original found exactly once in its file. Three changes:
 
 1. The repulsion Bullet applies between cloth layers after its contact solve
    (`btSoftBody::applyRepulsionForce`) skips a side that touches a rigid body and
@@ -19,11 +19,30 @@ each original found exactly once in its file. Two changes:
    pull, so ours replaces it (accumulated impulses, the normal one never negative, the
    friction within mu times it). The repulsion of change 1 still runs after the solve
    and keeps the layers apart by their margins.
+3. Edge against edge (build `cloth6`). Bullet's cloth self-contacts are a node against a
+   face only, so two edges can pass through each other between their nodes: a crease
+   laid over a crease, a ply sliding off the stack's fold. Traced step by step through
+   fold 2 (seeds 0 and 1), 657 and 778 of the 661 and 782 places where the towel began
+   to go through itself began so, as an edge crossing an edge (docs/folding.md). Each
+   pair of faces that the self-collision finds close (and that share no node) now also
+   tests its edges pairwise: closest points of the two segments nearer than the margin
+   make a contact (one per edge pair), solved as change 2 solves a node against a face:
+   in the contact solve, an inelastic contact with Coulomb friction on the gap between
+   the two closest points (accumulated impulses, shared over the four nodes by their
+   weights and inverse masses); then, after the node-face repulsion, pushed apart
+   towards the margin as that repulsion pushes a node from a face. Its text is in
+   app/engine_edits_edge.py.
 """
+from app import engine_edits_edge as edge
+from app.engine_edits_edge import EDGE_CONSTRAINTS_SET
 
 SOFT_BODY = "src/BulletSoftBody/btSoftBody.h"
+SOFT_BODY_CPP = "src/BulletSoftBody/btSoftBody.cpp"
+INTERNALS = "src/BulletSoftBody/btSoftBodyInternals.h"
+SOLVER = "src/BulletSoftBody/btDeformableBodySolver.cpp"
 WORLD = "src/BulletSoftBody/btDeformableMultiBodyDynamicsWorld.cpp"
 PROJECTION = "src/BulletSoftBody/btDeformableContactProjection.cpp"
+PROJECTION_H = "src/BulletSoftBody/btDeformableContactProjection.h"
 CONSTRAINT = "src/BulletSoftBody/btDeformableContactConstraint.cpp"
 
 _REPULSION = (
@@ -83,7 +102,7 @@ _SET_FACE_NODE = ((_FACE_RIGID_SET, _FACE_RIGID_SET + """
 			btDeformableFaceNodeContactConstraint constraint(contact, infoGlobal);
 			m_deformableConstraints[i].push_back(constraint);
 		}
-"""),)
+""" + EDGE_CONSTRAINTS_SET),)
 
 _GET_DV = "btVector3 btDeformableFaceNodeContactConstraint::getDv(const btSoftBody::Node* n) const\n{"
 _APPLY = "void btDeformableFaceNodeContactConstraint::applyImpulse(const btVector3& impulse)"
@@ -130,8 +149,12 @@ btScalar btDeformableFaceNodeContactConstraint::solveConstraint(const btContactS
 """ + _GET_DV), (_APPLY, "#endif\n\n" + _APPLY))
 
 EDITS = {
-    SOFT_BODY: _REPULSION,
+    SOFT_BODY: _REPULSION + edge.CONTACT_TYPE + edge.REPULSION,
+    SOFT_BODY_CPP: edge.KEEP_ONE_PER_PAIR,
+    INTERNALS: edge.FIND,
+    SOLVER: edge.CLEAR,
     WORLD: _FIND_BEFORE_SOLVE,
-    PROJECTION: _SET_FACE_NODE,
+    PROJECTION: _SET_FACE_NODE + edge.IN_SOLVE,
+    PROJECTION_H: edge.CONSTRAINT,
     CONSTRAINT: _FACE_NODE_SOLVE,
 }

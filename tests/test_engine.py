@@ -3,7 +3,7 @@ import pytest
 
 from app import engine
 from app.engine import EngineBuildError, patch_source
-from app.engine_edits import PROJECTION, SOFT_BODY, WORLD
+from app.engine_edits import INTERNALS, PROJECTION, SOFT_BODY, SOFT_BODY_CPP, WORLD
 
 
 def _tree(tmp_path, originals=None, setup_line=engine.SETUP_VERSION):
@@ -29,6 +29,12 @@ def test_the_patch_changes_what_it_names_and_labels_the_version(tmp_path):
     world = (tmp_path / WORLD).read_text()
     assert world.index("performDeformableCollisionDetection();") < world.index("solveConstraints(timeStep);")
     assert "m_deformableConstraints[i].push_back" in (tmp_path / PROJECTION).read_text()
+    # Edges meet edges: found with the faces' self-contacts, one kept per pair, solved with the
+    # face-node contacts and pushed apart after the solve.
+    assert "m_edgeEdgeConstraints[i].push_back" in (tmp_path / PROJECTION).read_text()
+    assert "EdgeEdge(f1, f2);" in (tmp_path / INTERNALS).read_text()
+    assert "uniqueEdgeEdgeContacts();" in (tmp_path / SOFT_BODY_CPP).read_text()
+    assert "applyEdgeEdgeRepulsion(timeStep, applySpringForce);" in (tmp_path / SOFT_BODY).read_text()
 
 
 def test_a_source_that_differs_is_refused_and_left_alone(tmp_path):
