@@ -214,6 +214,22 @@ def test_pybullet_holds_a_cloth_layer_on_another_until_part_of_it_touches_the_ta
         assert not overhanging["held"] and overhanging["lowest_upper_node_mm"] < 3.0
 
 
+def test_two_edges_of_the_towel_hold_each_other_up_only_on_the_build_with_edge_contact():
+    """bench cloth_contact's edge-on-edge probe: part B of one ribbon dropped across part A where
+    no node of either lies over the other's faces. Bullet's cloth self-contact is node against
+    face only, so B falls through A (PyPI's wheel, and the builds before `cloth6`); with the
+    build's edge-edge contact (app/engine_edits.py, change 3) B rests on A two margins up.
+    Beside A, B falls past on every engine: nothing holds it but an edge it meets."""
+    from app.bench.cloth_crossing_probe import crossing_probe
+    from app.engine import cloth_layers_patched
+    across, beside = crossing_probe(True), crossing_probe(False)
+    assert not beside["rests_on_a"] and beside["heights_mm"] == [None] * 4 and beside["b_lowest_below_a_mm"] > 100
+    if cloth_layers_patched():   # measured 6.0 / 6.0 / 5.9 / 5.9 mm
+        assert across["rests_on_a"] and all(4.5 < h < 7.5 for h in across["heights_mm"])
+    else:                        # measured -56 / -49 / -63 / -58 mm: through A, hanging from the loop
+        assert not across["rests_on_a"] and all(h is None or h < -10 for h in across["heights_mm"])
+
+
 def test_a_weaker_cloth_repulsion_lets_a_layer_sink_into_the_one_under_it():
     # TowelConfig.repulsion_stiffness reaches the engine: at a tenth of PyBullet's default
     # (0.05 N/m) the upper sheet sinks (measured 0.0 mm apart on the wheel, 2.1 on the build),

@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
+from app.bench.cloth_crossing_probe import crossing_probe
 from app.engine import engine_version
 from app.sim.towel import TowelConfig, cloth_material, grid_triangles
 
@@ -182,7 +183,8 @@ def run_cloth_contact_bench(offsets_mm: tuple[float, ...] = (0, 3, 6, 9, 14),
             "probes": [probe(offset / 1000, overhang=overhang) for overhang in (True, False) for offset in offsets_mm],
             "drags": [drag_probe(mu) for mu in table_frictions],
             "cantilevers": [cantilever_probe(1.0, material=dataclasses.replace(TOWEL, bending_stiffness=k))
-                            for k in (0.0, TOWEL.bending_stiffness, 1.0, 10.0)]}
+                            for k in (0.0, TOWEL.bending_stiffness, 1.0, 10.0)],
+            "crossings": [crossing_probe(crossing, material=TOWEL) for crossing in (True, False)]}
 
 
 def format_report(result: dict) -> str:
@@ -203,4 +205,11 @@ def format_report(result: dict) -> str:
               f"{'bending N/m':>12} {'overhang mm':>12} {'drop mm':>8} {'angle deg':>10}"]
     for r in result.get("cantilevers", []):
         lines.append(f"{r['bending_stiffness']:>12} {r['overhang_mm']:>12} {r['drop_mm']:>8} {r['angle_deg']:>10}")
+    lines += ["", "Edge on edge: a ribbon (20 mm wide) dropped 20 mm onto another part of itself, crossing it where no "
+                  "node of either lies over the other's faces (app/bench/cloth_crossing_probe.py); after 1 s:",
+              f"{'B':>8} {'B over A at the four crossings mm':>34} {'B lowest below A mm':>20}  rests on A"]
+    for r in result.get("crossings", []):
+        heights = " ".join("-" if h is None else f"{h}" for h in r["heights_mm"])
+        lines.append(f"{'across A' if r['crossing'] else 'beside A':>8} {heights:>34} {r['b_lowest_below_a_mm']:>20}  "
+                     + ("yes" if r["rests_on_a"] else "no (fell through)" if r["crossing"] else "no (nothing under it)"))
     return "\n".join(lines)
