@@ -227,7 +227,7 @@ def test_two_edges_of_the_towel_hold_each_other_up_only_on_the_build_with_edge_c
     from app.engine import cloth_layers_patched
     across, beside = crossing_probe(True), crossing_probe(False)
     assert not beside["rests_on_a"] and beside["heights_mm"] == [None] * 4 and beside["b_lowest_below_a_mm"] > 100
-    if cloth_layers_patched():   # measured 6.0 / 6.0 / 5.9 / 5.9 mm
+    if cloth_layers_patched():   # measured 5.9 mm at all four
         assert across["rests_on_a"] and all(4.5 < h < 7.5 for h in across["heights_mm"])
     else:                        # measured -56 / -49 / -63 / -58 mm: through A, hanging from the loop
         assert not across["rests_on_a"] and all(h is None or h < -10 for h in across["heights_mm"])
