@@ -142,8 +142,8 @@ def test_the_layer_check_follows_the_engine_the_layers_sink_on_the_wheel_and_res
     # PyPI's PyBullet lets parts of the laid half sink into the other (docs/folding.md): the
     # judge's layer check catches it. This project's engine build (`run.py engine build`)
     # keeps them apart, and there this fold passes the judge: measured seed 1, none through,
-    # 6.9 mm apart, mirror 0.805, drift 1.3 cm (the wheel: 14% through, mirror 0.814; 31 of
-    # the mesh's 261 edges through one of its triangles, the build 2).
+    # 8.9 mm apart, mirror 0.823, drift 0.7 cm (`cloth5`: 6.9 mm, 0.805, 1.3 cm; the wheel: 14%
+    # through, mirror 0.814; 31 of the mesh's 261 edges through one of its triangles, the build 2).
     # This trial's success includes its carry-away (which holds on both: next test).
     from app.engine import cloth_layers_patched
     record = folds[0]
