@@ -44,7 +44,6 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from app.bench.cloth_crossing_probe import crossing_probe
 from app.engine import engine_version
 from app.sim.towel import TowelConfig, cloth_material, grid_triangles
 
@@ -178,13 +177,14 @@ def cantilever_probe(overhang_cells: float = 1.0, seconds: float = 1.5, material
 
 def run_cloth_contact_bench(offsets_mm: tuple[float, ...] = (0, 3, 6, 9, 14),
                             table_frictions: tuple[float, ...] = (1.0, 0.3, 0.1)) -> dict:
+    from app.bench.cloth_crossing_probe import crossing_probe   # it uses this module's cloth and rate
     cell_mm = SIZE_M / (NODES - 1) * 1000
     return {"engine": engine_version(), "node_spacing_mm": round(cell_mm, 1), "margin_mm": MARGIN_M * 1000,
             "probes": [probe(offset / 1000, overhang=overhang) for overhang in (True, False) for offset in offsets_mm],
             "drags": [drag_probe(mu) for mu in table_frictions],
             "cantilevers": [cantilever_probe(1.0, material=dataclasses.replace(TOWEL, bending_stiffness=k))
                             for k in (0.0, TOWEL.bending_stiffness, 1.0, 10.0)],
-            "crossings": [crossing_probe(crossing, material=TOWEL) for crossing in (True, False)]}
+            "crossings": [crossing_probe(crossing) for crossing in (True, False)]}
 
 
 def format_report(result: dict) -> str:

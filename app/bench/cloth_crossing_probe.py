@@ -22,9 +22,10 @@ import tempfile
 import numpy as np
 import pybullet as p
 
+from app.bench.cloth_contact_bench import HZ, TOWEL, _nodes
 from app.sim.towel import TowelConfig, cloth_material
 
-HALF_WIDTH_M, RUNG_M, RISE_M, HZ = 0.01, 0.06, 0.02, 480
+HALF_WIDTH_M, RUNG_M, RISE_M = 0.01, 0.06, 0.02
 # A along x: rungs 0-3 (nodes 2k at y = -10 mm, 2k + 1 at +10); the loop: rungs 4-6; B along y: rungs 7-10.
 A_ANCHORED = (0, 1, 6, 7)        # A's two end rungs
 LOOP_ANCHORED = (12, 13)         # the loop's last rung, where B begins
@@ -72,11 +73,10 @@ def crossing_heights(nodes: np.ndarray) -> list[float | None]:
     return out
 
 
-def crossing_probe(crossing: bool = True, seconds: float = 1.0, material: TowelConfig | None = None) -> dict:
+def crossing_probe(crossing: bool = True, seconds: float = 1.0, material: TowelConfig = TOWEL) -> dict:
     """B released 20 mm over A (or, `crossing=False`, 13 cm aside, past A's end); after
     `seconds`: B's height over A at the four crossings (mm; None: not over it), and whether
     B rests on A (all four between one and three margins up)."""
-    material = material or TowelConfig(self_collision=True, damping_all_directions=False, collision_margin_m=0.003)
     nodes, triangles = _ribbon(0.0 if crossing else -0.13)
     node_mass = material.mass_kg / material.nodes_per_side ** 2
     cid = p.connect(p.DIRECT)
@@ -94,11 +94,10 @@ def crossing_probe(crossing: bool = True, seconds: float = 1.0, material: TowelC
             p.createSoftBodyAnchor(body, node, -1, -1, physicsClientId=cid)
         for _ in range(int(seconds * HZ)):
             p.stepSimulation(physicsClientId=cid)
-        _, positions = p.getMeshData(body, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=cid)
+        positions = _nodes(cid, body)
     finally:
         p.disconnect(cid)
         os.unlink(path)
-    positions = np.asarray(positions)
     heights = crossing_heights(positions)
     margin = material.collision_margin_m
     rests = all(h is not None and margin < h < 3 * margin for h in heights)
