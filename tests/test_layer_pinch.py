@@ -322,3 +322,47 @@ def test_pads_count_as_stopped_only_while_closing_slowly_or_at_rest_never_openin
     faces = [dict(zip("ab", _facing_pads(gap))) for gap in gaps]
     stopped = [LayerPinch._pads_stopped(state, "g0", f) for f in faces]
     assert stopped == [False, False, True, True, False]   # first: nothing to compare with yet
+
+
+
+def _tight_loop(x_a, x_b, spacing=0.033, n=6):
+    """One sheet folded back on itself between the pads: the planes x = x_a and x = x_b,
+    joined by one row of cells along their top row, which lies across the pads (z 12 mm)."""
+    nodes, triangles = _sheets(x_a, x_b, spacing=spacing, n=n)
+    nodes[:, 2] += 0.012 - nodes[:, 2].max()
+    top = [i * n + n - 1 for i in range(n)]          # z largest, in each sheet
+    for i in range(n - 1):
+        k, m = top[i], n * n + top[i]
+        triangles = np.vstack([triangles, [(k, m, k + n), (k + n, m, m + n)]])
+    return nodes, triangles
+
+
+def test_every_separate_piece_of_towel_between_the_pads_is_held_and_towel_beyond_them_is_not():
+    from types import SimpleNamespace
+    from app.gripper.layer_pinch import LayerPinch, PinchRule
+    from app.gripper.pad_layer import layer_between_pads, pieces_between_pads
+    rule = PinchRule()
+    a, b = _facing_pads(0.014)
+    hold = SimpleNamespace(rule=rule)
+    centre = np.array([0.007, 0.0, 0.0])
+    # Two plies between the pads (a folded flap's) and a sheet beyond pad b, 4 mm behind it.
+    nodes, triangles = _sheets(0.004, 0.010, 0.018)
+    sheet = np.arange(len(nodes)) // (len(nodes) // 3)
+    rows = layer_between_pads(a, b, nodes, triangles, FOLD_PLY_M, rule, stopped=True)[:, :2]
+    pieces = pieces_between_pads(a, b, rows, nodes, triangles)
+    assert sorted(set(sheet[piece]) for piece in pieces) == [{0}, {1}]
+    held = LayerPinch._nodes_to_hold(hold, pieces, nodes, triangles, centre, set())
+    assert sorted(sheet[held]) == [0, 1]            # one of each ply, not the two nearest of one
+    # A ply folded into a loop between the pads is one piece: its two nearest nodes. The
+    # same two plies joined only beyond the pads (a flap and its crease) are two.
+    loop_nodes, loop_triangles = _tight_loop(0.004, 0.010)
+    loop_rows = layer_between_pads(a, b, loop_nodes, loop_triangles, FOLD_PLY_M, rule, stopped=True)[:, :2]
+    loop = pieces_between_pads(a, b, loop_rows, loop_nodes, loop_triangles)
+    assert len(loop) == 1
+    assert len(LayerPinch._nodes_to_hold(hold, loop, loop_nodes, loop_triangles, centre, set())) == rule.max_anchored_nodes
+    loop_nodes[:, 2] += 0.06
+    assert len(pieces_between_pads(a, b, loop_rows, loop_nodes, loop_triangles)) == 2
+    # What another gripper holds is left to it; its neighbours in the mesh may be held instead
+    # (a hand-over's receiver), never the sheet beyond pad b.
+    taken = set(pieces[0].tolist())
+    assert set(sheet[LayerPinch._nodes_to_hold(hold, pieces, nodes, triangles, centre, taken)]) == {1}

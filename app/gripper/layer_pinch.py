@@ -30,11 +30,16 @@ and the physics engine supplies the forces:
    with finger b alone. The fingers squeeze it and stop at the layer; the squeeze
    (normal force) is the contact force Bullet computes between spacer and pad b from
    the fingers' torque balance, averaged over each control period's physics steps.
-3. The hold: the nearest towel nodes are anchored to a `patch` (a small body that
-   collides with nothing), joined to pad a by point-to-point constraints whose
-   `maxForce` is set every control period to share friction x squeeze x 2 (the layer
-   grips on both faces), towel-on-silicone friction being the product of the two
-   coefficients as in PyBullet. The clamped layer resists turning too (torsional
+3. The hold: towel nodes are anchored to a `patch` (a small body that collides with
+   nothing): the nearest the spacer's centre, `max_anchored_nodes`, but at least one of
+   each separate piece of towel between the pads (`pad_layer.pieces_between_pads`: a
+   two-ply flap's plies are two pieces, and the pads clamp both; the nearest nodes of
+   all held fold 2's bottom ply alone on seed 0, its top ply left to hang from the
+   crease), and none of towel that is not joined to what lies between them. The patch
+   is joined to pad a by point-to-point constraints whose `maxForce` is set every
+   control period to share friction x squeeze x 2 (the layer grips on both faces),
+   towel-on-silicone friction being the product of the two coefficients as in
+   PyBullet. The clamped layer resists turning too (torsional
    friction, about (2/3) x friction force x radius for a disc pressed evenly): three
    constraints at three points of the patch, on a circle of that radius around it in
    the pad's plane, each capped at a third, hold the patch's orientation up to
@@ -78,7 +83,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from app.gripper.pad_layer import RAY_GRID, layer_between_pads, pad_gaps
+from app.gripper.pad_layer import RAY_GRID, layer_between_pads, pad_gaps, pieces_between_pads
 from app.gripper.params import FINGERS
 from app.spatial import quat_to_matrix
 
@@ -258,9 +263,8 @@ class LayerPinch:
         vertices = np.vstack([corners, corners + thickness * a.normal])
         centre = vertices.mean(axis=0)
         held = {n for other in self.pinches.values() if other for n in other.nodes}
-        distance = np.linalg.norm(nodes - centre, axis=1)
-        chosen = [int(i) for i in np.argsort(distance)
-                  if distance[i] < self.rule.anchor_radius_m and int(i) not in held][: self.rule.max_anchored_nodes]
+        pieces = pieces_between_pads(a, b, crossings, nodes, self.towel.triangles)
+        chosen = self._nodes_to_hold(pieces, nodes, self.towel.triangles, centre, held)
         if not chosen:
             return
         cid = gripper.world.cid
@@ -288,6 +292,25 @@ class LayerPinch:
                                    points, self._in_pad_frame(gripper, patch, points),
                                    formed_at_s=gripper.world.sim_time)
         self.events.append((gripper.world.sim_time, name, "formed", f"layer {1000 * thickness:.1f} mm, {plies} ply, nodes {chosen}"))
+
+    def _nodes_to_hold(self, pieces: list[np.ndarray], nodes: np.ndarray, triangles: np.ndarray, centre,
+                       held: set) -> list[int]:
+        """The nodes to anchor, none another gripper holds, within `anchor_radius_m` of the
+        spacer's centre: the nearest of each piece of towel between the pads
+        (`pieces_between_pads`), then the nearest of those pieces and their neighbours in
+        the mesh (towel another pinch holds is there too), `max_anchored_nodes` in all, or
+        one of each piece if there are more pieces. Towel beside the pads but not joined
+        to what is between them is never held."""
+        between = set().union(*map(set, pieces)) if pieces else set()
+        edges = np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+        touching = np.isin(edges, list(between)).any(axis=1)
+        near_pads = between | set(edges[touching].ravel().tolist())
+        distance = np.linalg.norm(nodes - centre, axis=1)
+        free = [int(i) for i in np.argsort(distance)
+                if distance[i] < self.rule.anchor_radius_m and int(i) in near_pads and int(i) not in held]
+        chosen = [next(i for i in free if i in piece) for piece in map(set, pieces) if piece & set(free)]
+        chosen += [i for i in free if i not in chosen]
+        return chosen[: max(self.rule.max_anchored_nodes, len(pieces))]
 
     def _body(self, gripper, mass: float, shape: int, position) -> int:
         cid = gripper.world.cid

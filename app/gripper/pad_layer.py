@@ -1,7 +1,8 @@
 """What lies between two distal pad faces: rays cast from a grid on face a along its
 normal to face b, intersected with the towel's triangles, each ray's crossings counted
 as plies. The layer pinch (`app/gripper/layer_pinch.py`) forms only where this finds
-towel; kept apart so that it can be tested on synthetic pads and sheets.
+towel, and holds every separate piece of towel it finds there (`pieces_between_pads`);
+kept apart so that it can be tested on synthetic pads and sheets.
 """
 from __future__ import annotations
 
@@ -81,3 +82,28 @@ def layer_between_pads(a, b, nodes: np.ndarray, triangles: np.ndarray, ply_m: fl
     if crossed.sum() < rule.min_rays:
         return None
     return np.column_stack([y[usable][crossed], z[usable][crossed], plies[crossed]])
+
+
+def pieces_between_pads(a, b, rows: np.ndarray, nodes: np.ndarray, triangles: np.ndarray) -> list[np.ndarray]:
+    """The separate pieces of towel between the faces, each as its nodes: the corners of
+    the triangles that the rays at `rows` (y, z on face a, from `layer_between_pads`)
+    cross, joined where a mesh edge joins two of them. A ply folded into a tight loop
+    between the pads is one piece; two plies lying on each other, joined only at a crease
+    beyond the pads (a folded flap's), are two, and the pads clamp both."""
+    origins = a.centre + np.outer(rows[:, 0], a.rotation[:, 1]) + np.outer(rows[:, 1], a.rotation[:, 2])
+    hits = ray_triangle_crossings(origins, a.normal, pad_gaps(a, b, origins), nodes, triangles)
+    corners = np.unique(triangles[np.isfinite(hits).any(axis=0)])
+    parent = {int(i): int(i) for i in corners}
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+    for u, v in np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]).tolist():
+        if u in parent and v in parent:
+            parent[root(u)] = root(v)
+    pieces: dict[int, list[int]] = {}
+    for i in parent:
+        pieces.setdefault(root(i), []).append(i)
+    return [np.array(sorted(piece)) for piece in pieces.values()]
