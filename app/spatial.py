@@ -87,3 +87,10 @@ def rpy_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, fl
         float(cr * cp * sy - sr * sp * cy),
         float(cr * cp * cy + sr * sp * sy),
     )
+
+
+def mesh_edges(triangles) -> np.ndarray:
+    """(E, 2) the distinct edges of a triangle mesh, as node index pairs (lower index first)."""
+    triangles = np.asarray(triangles)
+    pairs = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    return np.unique(np.sort(pairs, axis=1), axis=0)

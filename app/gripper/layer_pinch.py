@@ -85,7 +85,7 @@ import pybullet as p
 
 from app.gripper.pad_layer import RAY_GRID, layer_between_pads, pad_gaps, pieces_between_pads
 from app.gripper.params import FINGERS
-from app.spatial import quat_to_matrix
+from app.spatial import mesh_edges, quat_to_matrix
 
 
 @dataclass(frozen=True)
@@ -302,7 +302,7 @@ class LayerPinch:
         one of each piece if there are more pieces. Towel beside the pads but not joined
         to what is between them is never held."""
         between = set().union(*map(set, pieces)) if pieces else set()
-        edges = np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+        edges = mesh_edges(triangles)
         touching = np.isin(edges, list(between)).any(axis=1)
         near_pads = between | set(edges[touching].ravel().tolist())
         distance = np.linalg.norm(nodes - centre, axis=1)

@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from app.spatial import mesh_edges
+
 if TYPE_CHECKING:
     from app.gripper.layer_pinch import PinchRule
 
@@ -100,7 +102,7 @@ def pieces_between_pads(a, b, rows: np.ndarray, nodes: np.ndarray, triangles: np
             parent[i] = parent[parent[i]]
             i = parent[i]
         return i
-    for u, v in np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]).tolist():
+    for u, v in mesh_edges(triangles).tolist():
         if u in parent and v in parent:
             parent[root(u)] = root(v)
     pieces: dict[int, list[int]] = {}

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.spatial import mesh_edges
+
 FOOTPRINT_CELL_M = 0.004
 
 
@@ -133,8 +135,7 @@ def mesh_crossings(nodes: np.ndarray, triangles: np.ndarray) -> float:
     """Fraction of the mesh's edges that pass through a triangle sharing no node with them
     (segment-triangle intersection): 0 for a cloth that never went through itself."""
     triangles = np.asarray(triangles)
-    edges = np.unique(np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]),
-                              axis=1), axis=0)
+    edges = mesh_edges(triangles)
     start = nodes[edges[:, 0]][:, None, :]
     along = (nodes[edges[:, 1]] - nodes[edges[:, 0]])[:, None, :]
     corner = nodes[triangles[:, 0]][None]
