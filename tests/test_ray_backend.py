@@ -83,6 +83,48 @@ def test_faults_on_ray_become_error_records_and_the_batch_goes_on(tmp_path):
     assert summary["statuses"]["error"] == 3
 
 
+SLOW_TASK = """
+import time
+import py_trees
+from py_trees.common import Status
+from app.task_api import Task, Verdict
+
+class Wait(py_trees.behaviour.Behaviour):
+    def update(self):
+        time.sleep(6.0)  # wall-clock time, no simulated time
+        return Status.SUCCESS
+
+class Slow(Task):
+    name = "slow"
+    description = "Takes six seconds of wall time and succeeds."
+
+    def build_tree(self, ctx):
+        return Wait("wait")
+
+    def judge(self, ctx):
+        return Verdict(True, {})
+"""
+
+
+def test_a_trial_waiting_in_rays_queue_is_not_timed_out_for_waiting(tmp_path, monkeypatch):
+    # Two trials offered to a one-CPU Ray (as `--workers` above a cluster's free CPUs): the
+    # second waits ~8 s for the first one's CPU, then runs ~8 s, so a limit of 14 s from
+    # submission would kill it; from its start it has 6 s to spare.
+    from app.trials import batch
+    from app.trials.ray_pool import RayPool
+
+    def one_cpu_two_slots(backend, workers, address):
+        pool = RayPool(1)
+        pool.capacity = 2
+        return pool
+
+    monkeypatch.setattr(batch, "make_pool", one_cpu_two_slots)
+    task_file = tmp_path / "slow_task.py"
+    task_file.write_text(SLOW_TASK)
+    records = batch.run_jobs(TaskRef(file=str(task_file)), "slow", [(0, {}), (1, {})], wall_limit_s=14.0)
+    assert [r.status for r in records] == ["success", "success"], [r.error for r in records]
+
+
 PRIORITY_TASK = """
 import os
 import py_trees

@@ -87,10 +87,12 @@ def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers
              backend: str = "local", address: str | None = None) -> list[TrialRecord]:
     """Run trials (seed, condition overrides) on a pool, one fresh worker process per
     trial; `on_record(record)` sees each record as soon as it is finished. Returns the
-    records in job order. `signals`: records keep the trials' recorded signals."""
+    records in job order. `signals`: records keep the trials' recorded signals. A trial
+    running longer than `wall_limit_s` since it started on its worker (not since it was
+    submitted: on Ray it may wait in a queue first) is killed and recorded as an error."""
     pool = make_pool(backend, workers, address)
     todo = deque(enumerate(jobs))
-    running: dict = {}  # pool handle -> (job index, seed, start time)
+    running: dict = {}  # pool handle -> (job index, seed)
     finished: dict[int, TrialRecord] = {}
     bar = tqdm(total=len(todo), desc=task_name, unit="trial", disable=True if not progress else None,
                file=sys.stderr)
@@ -105,13 +107,14 @@ def run_jobs(ref: TaskRef, task_name: str, jobs: list[tuple[int, dict]], workers
         while todo or running:
             while todo and len(running) < pool.capacity:
                 index, (seed, overrides) = todo.popleft()
-                running[pool.submit(ref, seed, overrides, signals)] = (index, seed, time.monotonic())
+                running[pool.submit(ref, seed, overrides, signals)] = (index, seed)
             for handle in pool.ready(list(running), 1.0):
-                index, seed, _ = running.pop(handle)
+                index, seed = running.pop(handle)
                 keep(index, pool.result(handle, task_name, seed))
             now = time.monotonic()
-            for handle, (index, seed, start) in list(running.items()):
-                if now - start > wall_limit_s:
+            for handle, (index, seed) in list(running.items()):
+                start = pool.started(handle)  # None while it waits for a worker (Ray's queue)
+                if start is not None and now - start > wall_limit_s:
                     pool.cancel(handle)
                     del running[handle]
                     keep(index, TrialRecord(task_name, seed, "error", False, wall_time_s=now - start,

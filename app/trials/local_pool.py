@@ -3,8 +3,8 @@
 Every trial runs in a process forked from a server that has the app already
 imported, so a trial starts in ~10 ms, sees no state left by an earlier trial, and
 can crash (segfault, os._exit, runaway memory) without taking the batch down: its
-record says so. The pool interface (`submit`, `ready`, `result`, `cancel`, `close`,
-`capacity`) is what `app.trials.batch.run_jobs` drives; `app.trials.ray_pool` is the
+record says so. The pool interface (`submit`, `ready`, `started`, `result`, `cancel`,
+`close`, `capacity`) is what `app.trials.batch.run_jobs` drives; `app.trials.ray_pool` is the
 same interface on a Ray cluster.
 """
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import multiprocessing.connection
 import sys
+import time
 
 from app.trials.records import TrialRecord
 from app.trials.registry import TaskRef
@@ -42,6 +43,7 @@ class LocalPool:
         self.capacity = workers
         self._ctx = _context()
         self._procs: dict = {}   # handle -> process
+        self._started: dict = {}  # handle -> time.monotonic() at its start
 
     def submit(self, ref: TaskRef, seed: int, overrides: dict, signals: bool):
         parent_end, child_end = self._ctx.Pipe(duplex=False)
@@ -49,12 +51,17 @@ class LocalPool:
         proc.start()
         child_end.close()  # so the parent sees EOF if the child dies
         self._procs[parent_end] = proc
+        self._started[parent_end] = time.monotonic()
         return parent_end
 
     def ready(self, handles: list, timeout_s: float) -> list:
         return mp.connection.wait(handles, timeout=timeout_s)
 
+    def started(self, handle) -> float | None:
+        return self._started[handle]  # its process started when it was submitted
+
     def result(self, handle, task_name: str, seed: int) -> TrialRecord:
+        self._started.pop(handle)
         proc = self._procs.pop(handle)
         try:
             record = TrialRecord.from_dict(handle.recv())
@@ -66,6 +73,7 @@ class LocalPool:
         return record
 
     def cancel(self, handle) -> None:
+        self._started.pop(handle)
         proc = self._procs.pop(handle)
         proc.kill()
         proc.join()
@@ -74,3 +82,4 @@ class LocalPool:
         for proc in self._procs.values():
             proc.kill()
         self._procs.clear()
+        self._started.clear()

@@ -7,7 +7,10 @@ afterwards: no state carries over, as locally); it runs `run_trial` with the sam
 seed, so it gives the same record as the local pool up to wall time. A worker
 killed mid-trial (its node lost, os._exit, a segfault) is retried once by Ray, then
 recorded as an `error`; a trial past the wall-time limit is cancelled (its worker
-process killed). A task file given with `--task-file` travels with each trial as
+process killed). The limit counts from the trial's start on its worker, not from its
+submission: each task is a streaming generator that yields a start marker before the
+trial, so a trial that waits in Ray's queue (more trials than free CPUs, nodes still
+joining, a runtime environment being set up) is not timed out for waiting. A task file given with `--task-file` travels with each trial as
 text, so the cluster's nodes need not have it.
 
 Connecting: `address` (default: `RAY_ADDRESS`) joins a running cluster, shipping
@@ -23,6 +26,7 @@ from __future__ import annotations
 import logging
 import os
 import tempfile
+import time
 from pathlib import Path
 
 from app.gripper.calibration import PARAMS_ENV
@@ -47,20 +51,25 @@ def _ray():
     return ray
 
 
+STARTED = "started"  # the first thing a trial's task yields: it has a worker and begins
+
+
 def _ray_trial(name: str | None, file_name: str | None, source: str | None, seed: int, overrides: dict,
-               signals: bool) -> dict:
-    """Runs in the Ray worker: one trial, its record as a dict."""
+               signals: bool):
+    """Runs in the Ray worker: yields STARTED, then the trial's record as a dict."""
+    yield STARTED
     from app.trials.runner import run_trial
     if source is None:
-        return run_trial(TaskRef(name=name), seed, overrides, signals=signals).to_dict()
+        yield run_trial(TaskRef(name=name), seed, overrides, signals=signals).to_dict()
+        return
     with tempfile.TemporaryDirectory(prefix="bhg6-task-") as folder:
         path = Path(folder) / file_name
         path.write_text(source)
-        return run_trial(TaskRef(file=str(path)), seed, overrides, signals=signals).to_dict()
+        yield run_trial(TaskRef(file=str(path)), seed, overrides, signals=signals).to_dict()
 
 
 class RayPool:
-    """Handles are Ray object references."""
+    """Handles are the trials' Ray object-reference generators (start marker, then record)."""
 
     def __init__(self, workers: int | None, address: str | None = None):
         ray = self.ray = _ray()
@@ -91,6 +100,8 @@ class RayPool:
         self.capacity = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         self._remote = ray.remote(num_cpus=1, max_calls=1, max_retries=1, retry_exceptions=False)(_ray_trial)
         self._sources: dict[str, str] = {}
+        self._started: dict = {}  # handle -> time.monotonic() when its start marker arrived
+        self._failed: dict = {}   # handle -> the Ray error that ended it before its marker
 
     def submit(self, ref: TaskRef, seed: int, overrides: dict, signals: bool):
         source = None
@@ -100,22 +111,47 @@ class RayPool:
         return self._remote.remote(ref.name, file_name, source, seed, overrides, signals)
 
     def ready(self, handles: list, timeout_s: float) -> list:
-        if not handles:
-            return []
-        done, rest = self.ray.wait(handles, num_returns=1, timeout=timeout_s)
-        if done and rest:
-            done += self.ray.wait(rest, num_returns=len(rest), timeout=0)[0]
-        return done
+        """The handles whose record (or final error) is ready, waiting up to timeout_s;
+        start markers that arrive meanwhile are noted for `started`."""
+        deadline = time.monotonic() + timeout_s
+        waiting = list(handles)
+        while waiting:
+            arrived = self.ray.wait(waiting, num_returns=1, timeout=max(0.0, deadline - time.monotonic()))[0]
+            if arrived:
+                rest = [h for h in waiting if h not in arrived]
+                arrived += self.ray.wait(rest, num_returns=len(rest), timeout=0)[0] if rest else []
+            done = [h for h in arrived if h in self._started or h in self._failed]
+            for handle in (h for h in arrived if h not in done):
+                try:
+                    self.ray.get(next(handle))  # the start marker
+                    self._started[handle] = time.monotonic()
+                except self.ray.exceptions.RayError as e:  # died (twice) before it could start
+                    self._failed[handle] = e
+                    done.append(handle)
+            if done or time.monotonic() >= deadline:
+                return done
+            waiting = [h for h in waiting if h not in done]
+        return []
+
+    def started(self, handle) -> float | None:
+        """When the trial began on its worker (time.monotonic()), or None while it waits."""
+        return self._started.get(handle)
 
     def result(self, handle, task_name: str, seed: int) -> TrialRecord:
+        self._started.pop(handle, None)
+        error = self._failed.pop(handle, None)
         try:
-            return TrialRecord.from_dict(self.ray.get(handle))
+            if error is None:
+                return TrialRecord.from_dict(self.ray.get(next(handle)))
         except self.ray.exceptions.RayError as e:  # the worker died twice, its node was lost, ...
-            first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-            return TrialRecord(task_name, seed, "error", False,
-                               error=f"Ray worker died before reporting (retried once): {type(e).__name__}: {first}")
+            error = e
+        first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+        return TrialRecord(task_name, seed, "error", False,
+                           error=f"Ray worker died before reporting (retried once): {type(error).__name__}: {first}")
 
     def cancel(self, handle) -> None:
+        self._started.pop(handle, None)
+        self._failed.pop(handle, None)
         self.ray.cancel(handle, force=True)  # kills the worker process running it
 
     def close(self) -> None:
