@@ -4,8 +4,8 @@ Every trial runs in a process forked from a server that has the app already
 imported, so a trial starts in ~10 ms, sees no state left by an earlier trial, and
 can crash (segfault, os._exit, runaway memory) without taking the batch down: its
 record says so. The pool interface (`submit`, `ready`, `started`, `result`, `cancel`,
-`close`, `capacity`) is what `app.trials.batch.run_jobs` drives; `app.trials.ray_pool` is the
-same interface on a Ray cluster.
+`close`, `capacity`) is what `app.trials.batch.run_jobs` drives; `app.trials.ray_pool`
+is the same interface on a Ray cluster.
 """
 from __future__ import annotations
 

@@ -10,8 +10,9 @@ recorded as an `error`; a trial past the wall-time limit is cancelled (its worke
 process killed). The limit counts from the trial's start on its worker, not from its
 submission: each task is a streaming generator that yields a start marker before the
 trial, so a trial that waits in Ray's queue (more trials than free CPUs, nodes still
-joining, a runtime environment being set up) is not timed out for waiting. A task file given with `--task-file` travels with each trial as
-text, so the cluster's nodes need not have it.
+joining, a runtime environment being set up) is not timed out for waiting. A task file
+given with `--task-file` travels with each trial as text, so the cluster's nodes need
+not have it.
 
 Connecting: `address` (default: `RAY_ADDRESS`) joins a running cluster, shipping
 this project's code to it as the job's `working_dir` (every node still needs the
@@ -114,23 +115,21 @@ class RayPool:
         """The handles whose record (or final error) is ready, waiting up to timeout_s;
         start markers that arrive meanwhile are noted for `started`."""
         deadline = time.monotonic() + timeout_s
-        waiting = list(handles)
-        while waiting:
-            arrived = self.ray.wait(waiting, num_returns=1, timeout=max(0.0, deadline - time.monotonic()))[0]
+        while handles:
+            arrived = self.ray.wait(handles, num_returns=1, timeout=max(0.0, deadline - time.monotonic()))[0]
             if arrived:
-                rest = [h for h in waiting if h not in arrived]
+                rest = [h for h in handles if h not in arrived]
                 arrived += self.ray.wait(rest, num_returns=len(rest), timeout=0)[0] if rest else []
             done = [h for h in arrived if h in self._started or h in self._failed]
-            for handle in (h for h in arrived if h not in done):
+            for handle in [h for h in arrived if h not in done]:  # what arrived is its start marker
                 try:
-                    self.ray.get(next(handle))  # the start marker
+                    self.ray.get(next(handle))
                     self._started[handle] = time.monotonic()
                 except self.ray.exceptions.RayError as e:  # died (twice) before it could start
                     self._failed[handle] = e
                     done.append(handle)
             if done or time.monotonic() >= deadline:
                 return done
-            waiting = [h for h in waiting if h not in done]
         return []
 
     def started(self, handle) -> float | None:
