@@ -30,3 +30,24 @@ def test_broken_task_files_are_reported_in_one_line(file, message):
     with pytest.raises(TaskLoadError, match=message) as caught:
         load_task_file(str(DATA / file))
     assert "\n" not in str(caught.value)
+
+
+def _task_source(*classes: str, alias: str = "") -> str:
+    body = "from app.task_api import Task, Verdict\n"
+    for name in classes:
+        body += (f"\n\nclass {name}(Task):\n    name = '{name.lower()}'\n    description = 'd'\n"
+                 "    def build_tree(self, ctx): pass\n    def judge(self, ctx): return Verdict(True)\n")
+    return body + (f"\nTASK = {alias}\n" if alias else "")
+
+
+def test_a_task_class_bound_to_a_second_name_is_still_one_task(tmp_path):
+    file = tmp_path / "aliased_task.py"
+    file.write_text(_task_source("Mine", alias="Mine"))
+    assert load_task_file(str(file)).name == "mine"
+
+
+def test_two_task_classes_in_one_file_are_refused(tmp_path):
+    file = tmp_path / "two_tasks.py"
+    file.write_text(_task_source("First", "Second"))
+    with pytest.raises(TaskLoadError, match=r"defines several tasks \(First, Second\)"):
+        load_task_file(str(file))

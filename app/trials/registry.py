@@ -51,8 +51,10 @@ def builtin_task(name: str) -> type[Task]:
 
 
 def _task_classes(module) -> list[type[Task]]:
-    return [obj for _, obj in inspect.getmembers(module, inspect.isclass)
-            if issubclass(obj, Task) and obj is not Task and obj.__module__ == module.__name__]
+    """The Task subclasses a module defines, each once (`TASK = MyTask` is still one task)."""
+    found = [obj for _, obj in inspect.getmembers(module, inspect.isclass)
+             if issubclass(obj, Task) and obj is not Task and obj.__module__ == module.__name__]
+    return list(dict.fromkeys(found))
 
 
 def load_task_file(path: str) -> type[Task]:
