@@ -12,11 +12,10 @@ fails the trial.
 
 Judged from simulator state (the towel's nodes), each fold after the towel settled:
 SoftGym's ClothFold mirror measure (`app.sim.cloth_metrics`), normalised against
-the towel before that fold, >= MIN_FOLD_PERFORMANCE; the half that should stay put
-moved <= MAX_DRIFT_M; the layers rest on each other (< MAX_PASS_THROUGH of mirrored
-pairs with the moved node below its partner, median separation within
-LAYER_SEPARATION_M); the record also says how far that half had moved after the
-pinch, the carry and the release (`fold1_drift_pinched_m`, ...), where the mirror error
+the towel before that fold, >= 0.8; the half that should stay put moved <= 3 cm; the
+layers rest on each other (< 5% of mirrored pairs with the moved node below its partner,
+median separation 2-25 mm): `cloth_metrics.fold_passes`. The record also says how far
+that half had moved after the pinch, the carry and the release (`fold1_drift_pinched_m`, ...), where the mirror error
 sits (`fold1_edge_row_error_m`, `fold1_shift_along_fold_m`, `fold1_offset_along_line_m`:
 `cloth_metrics.mirror_error_by_row`), how much of the mesh went through itself
 (`fold1_mesh_crossings`; recorded, not judged) and how many grippers
@@ -38,7 +37,7 @@ from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
 from app.gripper.layer_pinch import PinchRule
 from app.scene import TableConfig
-from app.sim.cloth_metrics import FoldMetrics, fold_metrics, stationary_drift
+from app.sim.cloth_metrics import fold_metrics, fold_passes, stationary_drift
 from app.sim.towel import TowelConfig
 from app.spatial import Pose
 from app.task_api import Condition, Task, Verdict
@@ -54,10 +53,6 @@ SETTLE_S = 1.5                   # the cloth comes to rest before it is judged o
 # cm): lifted straight up 30 cm, seeds 0-3 hung 0.2-2.5 cm above the table; straight up 45-55
 # cm met no IK or a singularity on some seeds.
 CARRY_CLEAR_M = 0.15
-MIN_FOLD_PERFORMANCE = 0.8
-MAX_DRIFT_M = 0.03
-MAX_PASS_THROUGH = 0.05
-LAYER_SEPARATION_M = (0.002, 0.025)
 MIN_CARRY_HEIGHT_M = 0.10
 ONE_HAND_CARRY_SPEED = 0.06     # one pinch drags two layers: at 0.12 it slid and pulled the towel 23 cm
 SECOND_FOLD_SWEEP_M = 0.025     # the fold-2 pinch sweeps in as it closes (poke_and_pinch: less drag)
@@ -254,15 +249,6 @@ def hold_up_pose(grasp, table_top_z: float, height_m: float) -> Pose:
     up at x = 0.55 m; tilted, 65 cm)."""
     point, inward = grasp
     return pinch_pose((point[0], point[1], table_top_z), inward, APPROACH_ANGLE_DEG, height_m)
-
-
-def fold_passes(m: FoldMetrics) -> bool:
-    """A fold in half, judged: the halves mirrored, the stationary one left in place,
-    and the moved layer resting on it (not sunk into it: the mirror measure alone
-    scores two merged halves as a perfect fold)."""
-    low, high = LAYER_SEPARATION_M
-    return (m.fold_performance >= MIN_FOLD_PERFORMANCE and m.stationary_drift_m <= MAX_DRIFT_M
-            and m.layer_pass_through < MAX_PASS_THROUGH and low <= m.layer_separation_m <= high)
 
 
 def _grid_axes(flat: np.ndarray, n: int):

@@ -1,13 +1,13 @@
-"""Folding geometry (app.behaviours.fold) and the fold judge (tasks/fold_towel.py)."""
+"""Folding geometry (app.behaviours.fold) and the fold judge (app.sim.cloth_metrics.fold_passes)."""
 import numpy as np
 import pytest
 
 from app.behaviours.fold import RISE_AFTER_M, edge_fold, fold_arc, rise_clear_offset
 from app.behaviours.pinch import pinch_pose
 from app.spatial import quat_to_matrix
-from app.sim.cloth_metrics import fold_metrics, mirror_pairs
+from app.sim.cloth_metrics import LAYER_SEPARATION_M, MAX_PASS_THROUGH, fold_metrics, fold_passes, mirror_pairs
 from app.sim.towel import grid_triangles
-from tasks.fold_towel import LAYER_SEPARATION_M, MAX_PASS_THROUGH, MIN_CARRY_HEIGHT_M, fold_passes
+from tasks.fold_towel import MIN_CARRY_HEIGHT_M
 
 N, SIZE = 10, 0.30
 SQUARE = np.array([[0.30, -0.15, 0.76], [0.60, -0.15, 0.76], [0.60, 0.15, 0.76], [0.30, 0.15, 0.76]])

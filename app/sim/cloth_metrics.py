@@ -110,6 +110,23 @@ def fold_metrics(nodes: np.ndarray, flat_nodes: np.ndarray, triangles: np.ndarra
         offset_along_line_m=float(rows[:, 2].mean()))
 
 
+# The fold judge (issue 11; `fold_towel` judges each fold with it, `bench fold_ceiling` a
+# perfect hand's): mirrored, the half that stays left in place, the moved layer resting on it.
+MIN_FOLD_PERFORMANCE = 0.8
+MAX_DRIFT_M = 0.03
+MAX_PASS_THROUGH = 0.05
+LAYER_SEPARATION_M = (0.002, 0.025)
+
+
+def fold_passes(m: FoldMetrics) -> bool:
+    """A fold in half, judged: the halves mirrored, the stationary one left in place,
+    and the moved layer resting on it (not sunk into it: the mirror measure alone
+    scores two merged halves as a perfect fold)."""
+    low, high = LAYER_SEPARATION_M
+    return (m.fold_performance >= MIN_FOLD_PERFORMANCE and m.stationary_drift_m <= MAX_DRIFT_M
+            and m.layer_pass_through < MAX_PASS_THROUGH and low <= m.layer_separation_m <= high)
+
+
 def mirror_error_by_row(nodes: np.ndarray, before: np.ndarray, n: int, across: str = "columns",
                         moving: str = "low") -> np.ndarray:
     """Where a fold's mirror error sits: (n // 2, 4) rows of the moving half, from its
