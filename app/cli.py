@@ -78,7 +78,7 @@ def _main(argv: list[str]) -> int:
 
 def _task_parser() -> argparse.ArgumentParser:
     p = Parser(prog="run.py", description="BHG-6 dual-arm simulator. Without --trials, runs one trial of TASK. "
-                "Other commands (each has --help): 'run.py bench {sim,gripper,planning,trial,batch,cloth_contact}', "
+                "Other commands (each has --help): 'run.py bench {sim,gripper,planning,trial,batch,cloth_contact,fold_ceiling}', "
                 "'run.py experiment NAME', 'run.py report' (the simulator against the paper), "
                 "'run.py new-task NAME' (a task file to start from), 'run.py calibrate joint_fit --csv F --out P' "
                 "(fit lab data; then --params P with any command), 'run.py engine {status,build,restore}' (PyBullet "

@@ -9,7 +9,7 @@ from app.cli_args import Parser, UsageError, positive_int, seed
 
 def _parser() -> Parser:
     p = Parser(prog="run.py bench", description="Benchmarks that print numbers (each has --help).")
-    sub = p.add_subparsers(dest="what", required=True, parser_class=Parser, metavar="{sim,gripper,planning,trial,batch,cloth_contact}")
+    sub = p.add_subparsers(dest="what", required=True, parser_class=Parser, metavar="{sim,gripper,planning,trial,batch,cloth_contact,fold_ceiling}")
 
     def bench(name: str, text: str) -> Parser:
         b = sub.add_parser(name, help=text, description=text)
@@ -47,7 +47,21 @@ def _parser() -> Parser:
                                "shifted sideways by 0-14 mm, overhanging the lower one's edge or wholly over it; "
                                "their separation after 2 s; a sheet dragged across another; how far one cell of a "
                                "sheet past the table's edge droops (bending)")
+    b = bench("fold_ceiling", "the fold task's towel folded twice by a perfect hand (the whole half turned over, a bar "
+                              "along the edge, or one point), judged by the task's own rule: a model check of the "
+                              "towel and the judge, not a robot")
+    b.add_argument("--nodes", default="10,16", help="comma-separated towel grids, nodes per side (default 10,16)")
     return p
+
+
+def _node_counts(text: str) -> tuple[int, ...]:
+    try:
+        counts = tuple(int(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        counts = ()
+    if not counts or any(not 6 <= n <= 26 for n in counts):
+        raise UsageError(f"--nodes: give whole numbers 6-26, comma-separated (not '{text}')")
+    return counts
 
 
 def bench_main(argv: list[str]) -> int:
@@ -88,6 +102,9 @@ def bench_main(argv: list[str]) -> int:
     elif args.what == "cloth_contact":
         from app.bench.cloth_contact_bench import format_report, run_cloth_contact_bench
         result = run_cloth_contact_bench()
+    elif args.what == "fold_ceiling":
+        from app.bench.fold_ceiling_bench import format_report, run_fold_ceiling_bench
+        result = run_fold_ceiling_bench(_node_counts(args.nodes))
     elif args.what == "gripper":
         from app.bench.gripper_bench import format_report, run_gripper_bench
         result = run_gripper_bench(repeats=args.repeats)
