@@ -22,13 +22,13 @@ import dataclasses
 
 import pybullet as p
 
+from app.bench.cloth_contact_bench import TOWEL   # the fold task's cloth, kept in one place for the benches
 from app.engine import engine_version
 from app.sim.cloth_metrics import fold_metrics, fold_passes
 from app.sim.perfect_fold import fold_by_hand
-from app.sim.towel import Towel, TowelConfig
+from app.sim.towel import Towel
 from app.sim.world import World
 
-TOWEL = TowelConfig(self_collision=True, damping_all_directions=False, collision_margin_m=0.003)
 STIFFNESS = {10: 40.0, 16: 25.0}      # fold_towel's default and its note for the denser grid
 TABLE_FRICTION = 1.0                  # fold_towel's table: the cloth meets mu 0.5
 SETTLE_S = 1.5                        # fold_towel.SETTLE_S

@@ -48,7 +48,8 @@ def held_nodes(nodes: np.ndarray, n: int, across: str, moving: str, hand: str, r
     frame = fold_frame(nodes, n, across, moving, 0.0)
     along = (nodes[line] - frame["origin"]) @ frame["axis"]
     off_middle = np.abs(along - (along.min() + along.max()) / 2)
-    cell = np.linalg.norm(nodes[1] - nodes[0]) if across == "rows" else np.linalg.norm(nodes[n] - nodes[0])
+    # One cell along the line: neighbours along a row are 1 apart in index, along a column n.
+    cell = np.linalg.norm(nodes[1 if across == "rows" else n] - nodes[0])
     return line[off_middle <= off_middle.min() + cell / 4]
 
 
