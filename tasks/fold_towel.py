@@ -3,8 +3,8 @@
 Procedure: the head camera finds the towel; both grippers poke-and-pinch its edge
 nearest the robot (`app.behaviours.poke_pinch`), carry it in an arc over the far
 edge and lay it there (`app.behaviours.fold`), open and rise (Fig. 11 b-d). With
-`folds=2` the camera looks again and the right gripper moves the right half onto
-the left (step e). With `carry_away` the camera looks once more and the left
+`folds=2` the left arm is parked out of the way, the camera looks again and the right
+gripper moves the right half onto the left (step e). With `carry_away` the camera looks once more and the left
 gripper picks the folded towel and carries it away (step f). Fold 1's pinches and
 the carry-away's are checked by the head camera once the fingers are off the table
 (`app.behaviours.grip_check`); a miss is let go and tried once more, and a second miss
@@ -36,7 +36,7 @@ from app.behaviours.in_hand import Do
 from app.behaviours.pinch import pinch_pose
 from app.behaviours.poke_pinch import APPROACH_ANGLE_DEG, PRESS_M, poke_and_pinch
 from app.gripper.layer_pinch import PinchRule
-from app.scene import TableConfig
+from app.scene import FLANGE_DOWN, TableConfig
 from app.sim.cloth_metrics import fold_metrics, fold_passes, stationary_drift
 from app.sim.towel import TowelConfig
 from app.spatial import Pose
@@ -59,6 +59,10 @@ SECOND_FOLD_SWEEP_M = 0.025     # the fold-2 pinch sweeps in as it closes (poke_
 SECOND_FOLD_LIFT_M = 0.12       # fold_arc caps it at half the carry (10 cm), the highest slack arc; 8 cm folded worse
 STAGES = ("pinched", "carried", "released")   # the towel is noted after each (drift by stage)
 PINCH_STALL_SPEED_M_S = 0.03    # pads closing freely move ~0.18 m/s; a two-ply stack slows them below 0.06
+# The idle left arm waits here (flange, pointing down) during fold 2: at home its gripper
+# stands where the right arm passes as it rises from the left half (the arms met on seed 9
+# of the 16 x 16 batch, session 29, and on a 2 cm grasp, session 31).
+LEFT_PARKED_FLANGE_M = (0.15, 0.45, 1.10)
 
 
 class FoldTowel(Task):
@@ -71,6 +75,8 @@ class FoldTowel(Task):
         Condition("grasp_spread_mm", 125.0, 40.0, 140.0, "mm",
                   doc="each grasp's distance from the middle of the edge that moves (125: 2.5 cm from the corners "
                       "of the 30 cm towel; 80 laid the edge between the grasps shorter, docs/folding.md)"),
+        Condition("fold2_inset_mm", 40.0, 10.0, 60.0, "mm",
+                  doc="how far in from the right edge fold 2 grasps the folded strip (the first fold's grasps: 40)"),
         Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm",
                   doc="height of the first fold's arc (the second's is as high as the cloth stays slack)"),
         Condition("carry_height_mm", 500.0, 200.0, 650.0, "mm",
@@ -127,7 +133,8 @@ class FoldTowel(Task):
                              {"left": spread, "right": -spread}, INSET_M, GATHERED_M)
 
         def second_fold():
-            return edge_fold(board.folded_once.corners_world, (0.0, 1.0), {"right": 0.0}, INSET_M, GATHERED_M)
+            return edge_fold(board.folded_once.corners_world, (0.0, 1.0), {"right": 0.0}, c["fold2_inset_mm"] / 1000,
+                             GATHERED_M)
 
         def grasp_of(fold_for):
             def grasp(side):
@@ -176,8 +183,10 @@ class FoldTowel(Task):
                 SeeTowelInGrip("see towel in the grip", scene, ("left",)),
             ]
         if c["folds"] == 2:
+            parked = Pose(LEFT_PARKED_FLANGE_M, FLANGE_DOWN)
             steps += [
-                clear_the_way("arms back"),
+                MoveBothArms("arms back, the left one parked", scene, {"left": parked, "right": scene.home["right"]},
+                             frame="flange"),
                 DetectTowel("look again", scene, key="folded_once"),
                 poke_and_pinch(scene, ("right",), grasp_of(second_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M,
                                name="pinch the right half", sweep_m=SECOND_FOLD_SWEEP_M),
