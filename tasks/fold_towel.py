@@ -76,7 +76,8 @@ class FoldTowel(Task):
                   doc="each grasp's distance from the middle of the edge that moves (125: 2.5 cm from the corners "
                       "of the 30 cm towel; 80 laid the edge between the grasps shorter, docs/folding.md)"),
         Condition("fold2_inset_mm", 40.0, 10.0, 60.0, "mm",
-                  doc="how far in from the right edge fold 2 grasps the folded strip (the first fold's grasps: 40)"),
+                  doc="how far in from the right edge fold 2 grasps the folded strip (40, as the first fold's grasps; "
+                      "on the 16 x 16 towel 20, one row in: the whole pipeline passed 2 of seeds 0-9, 1 at 40)"),
         Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm",
                   doc="height of the first fold's arc (the second's is as high as the cloth stays slack)"),
         Condition("carry_height_mm", 500.0, 200.0, 650.0, "mm",
@@ -88,8 +89,8 @@ class FoldTowel(Task):
                   "closing pads (`PinchRule.stall_speed_m_s`); off: only within one ply's 10 mm, and fold 2's "
                   "pinch misses the two-ply strip on 2 of 10 seeds"),
         Condition("towel_nodes", 10, 6, 26, doc="nodes per side of the towel's grid (16 with towel_stiffness=25 "
-                  "folds the first fold better, the second about as well: the whole pipeline passed 0 of seeds "
-                  "0-9, as the default; ~2.4x the wall time; docs/folding.md)"),
+                  "folds the first fold better and, with fold2_inset_mm=20, the second a little: the whole "
+                  "pipeline passed 2 of seeds 0-9, the default 0; ~3x the wall time; docs/folding.md)"),
         Condition("towel_stiffness", 40.0, 10.0, 80.0, doc="the towel's spring stiffness (a 16 x 16 towel at 40 "
                   "was dragged away on seed 2)"),
         Condition("towel_margin_mm", 3.0, 1.5, 5.0, "mm", doc="the towel's collision margin, about half a ply's "
