@@ -4,8 +4,8 @@ Procedure: the head camera finds the towel; both grippers poke-and-pinch its edg
 nearest the robot (`app.behaviours.poke_pinch`), carry it in an arc over the far
 edge and lay it there (`app.behaviours.fold`), open and rise (Fig. 11 b-d). With
 `folds=2` the left arm is parked out of the way, the camera looks again and the right
-gripper moves the right half onto the left (step e). With `carry_away` the camera looks once more and the left
-gripper picks the folded towel and carries it away (step f). Fold 1's pinches and
+gripper moves the right half onto the left (step e). With `carry_away` the camera looks
+once more and the left gripper picks the folded towel and carries it away (step f). Fold 1's pinches and
 the carry-away's are checked by the head camera once the fingers are off the table
 (`app.behaviours.grip_check`); a miss is let go and tried once more, and a second miss
 fails the trial.

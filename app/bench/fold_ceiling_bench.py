@@ -32,7 +32,7 @@ from app.sim.world import World
 STIFFNESS = {10: 40.0, 16: 25.0}      # fold_towel's default and its note for the denser grid
 TABLE_FRICTION = 1.0                  # fold_towel's table: the cloth meets mu 0.5
 SETTLE_S = 1.5                        # fold_towel.SETTLE_S
-ROBOT_INSET_M = 0.04                  # fold_towel.INSET_M: where the robot's fold-2 pinch takes the edge
+ROBOT_INSET_M = 0.04                  # fold_towel's fold2_inset_mm default: where its fold-2 pinch takes the edge
 # An unrotated towel: its own x is the world's; fold 1 moves the half nearest the robot
 # (lowest x, across the columns), fold 2 the right half (lowest y, across the rows).
 FOLD_1, FOLD_2 = ("columns", "low"), ("rows", "low")
