@@ -78,6 +78,10 @@ class FoldTowel(Task):
         Condition("fold2_inset_mm", 40.0, 10.0, 60.0, "mm",
                   doc="how far in from the right edge fold 2 grasps the folded strip (40, as the first fold's grasps; "
                       "on the 16 x 16 towel 20, one row in: the whole pipeline passed 2 of seeds 0-9, 1 at 40)"),
+        Condition("fold2_press_back", False,
+                  doc="fold 2's poke moves back against the fingers' lean as they meet the stack, so that their tips "
+                      "do not skid it along (`poke_pinch.PRESS_BACK_M`); on the 16 x 16 towel the half that stays "
+                      "moves less at the pinch, on the default towel it ends farther off (docs/folding.md)"),
         Condition("fold_lift_mm", 80.0, 30.0, 200.0, "mm",
                   doc="height of the first fold's arc (the second's is as high as the cloth stays slack)"),
         Condition("carry_height_mm", 500.0, 200.0, 650.0, "mm",
@@ -190,7 +194,8 @@ class FoldTowel(Task):
                              frame="flange"),
                 DetectTowel("look again", scene, key="folded_once"),
                 poke_and_pinch(scene, ("right",), grasp_of(second_fold), APPROACH_ANGLE_DEG, lambda side: PRESS_M,
-                               name="pinch the right half", sweep_m=SECOND_FOLD_SWEEP_M),
+                               name="pinch the right half", sweep_m=SECOND_FOLD_SWEEP_M,
+                               press_back=c["fold2_press_back"]),
                 self._snapshot(scene, "fold 2 pinched"),
                 # Rising straight up: moving on towards the left runs into the left arm.
                 carry_and_lay(scene, ("right",), second_fold, SECOND_FOLD_LIFT_M, release, name="fold right onto left",

@@ -187,3 +187,39 @@ def test_the_same_close_at_the_towel_edge_lifts_it():
 def test_a_towel_too_heavy_for_the_pinch_is_not_lifted():
     record = run_trial(PICK, seed=0, overrides={"towel_mass_kg": 5.0})
     assert not record.success and record.metrics["lowest_node_height_m"] < 0.01
+
+
+def poke_at_the_edge(press_back: bool):
+    """The right gripper open over a flat towel 4 cm in from its right edge, leaning 45 deg
+    as fold 2's pinch does, poked 25 mm below the surface: how far the fingertips and the
+    towel under them moved (horizontally, m) from before the poke to its end."""
+    import py_trees
+    from app.behaviours import MoveArmToPose, SetGripperMode
+    from app.behaviours.pinch import PINCH_OPEN, pinch_point, pinch_pose
+    from app.behaviours.poke_pinch import PRESS_M, poke
+    from conftest import tick
+    world = World()
+    scene = build_scene(world, dataclasses.replace(SceneConfig(), towel=TowelConfig()), rng=np.random.default_rng(1))
+    point, inward = np.array([0.45, -0.11, scene.table_top_z + 0.005]), np.array([0.0, 1.0])
+    gripper, before = scene.grippers["right"], scene.towel.node_positions()
+    near = np.linalg.norm(before[:, :2] - point[:2], axis=1) < 0.05
+    steps = [SetGripperMode("open", gripper, PINCH_OPEN),
+             MoveArmToPose("above", scene, "right", pinch_pose(point, inward, 45.0, 0.06), frame="tcp")]
+    assert tick(world, py_trees.composites.Sequence("above", memory=True, children=steps)).name == "SUCCESS"
+    tips = pinch_point(gripper)
+    status = tick(world, poke(scene, ("right",), lambda side: (point, inward), lambda side: PRESS_M, press_back))
+    tips_moved = np.linalg.norm((pinch_point(gripper) - tips)[:2])
+    towel_moved = np.linalg.norm((scene.towel.node_positions()[near] - before[near])[:, :2].mean(axis=0))
+    world.close()
+    assert status.name == "SUCCESS"
+    return tips_moved, towel_moved
+
+
+def test_a_poke_pressed_back_against_its_lean_keeps_the_fingertips_where_they_touched():
+    # Pressed straight down, the leaning fingers bend sideways and their tips skid across the
+    # towel, taking it with them (fold 2's two-ply stack, 16 x 16, seeds 1-2: tips 2.4 cm,
+    # stack 1.9-2.4 cm); pressed back against the lean as they meet it, the tips pivot there.
+    # Measured here (one ply, flat): tips 2.8 cm, towel under them 2.2 cm; pressed back 0.4 / 0.6.
+    straight, back = poke_at_the_edge(False), poke_at_the_edge(True)
+    assert straight[0] > 0.02 and back[0] < 0.01
+    assert back[1] < straight[1] / 2

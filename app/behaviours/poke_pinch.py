@@ -32,6 +32,16 @@ LIFT_SPEED = 0.15
 # Fold 2 on the build, seeds 0-3, the half that stays moved at the pinch: 1.0, 1.6, 5.3, 3.1
 # cm at this speed; 2.7-3.8 at 4x; 3.9-4.7 without a sweep.
 SWEEP_SPEED = 0.05
+# Pressed straight down, the leaning fingertips skid away from the flange as the press bends
+# the fingers sideways (fold 2 on the 16 x 16 towel, seeds 1-2: 2.4 cm, and the stack under
+# them went 1.9-2.4 cm that way). With `press_back`, from PRESS_CONTACT_ABOVE_M above the
+# surface (about where the tips meet the cloth) the tool also moves PRESS_BACK_M back against
+# its lean: the tips stay within 1.5 mm of where they touched (seeds 1-8) and the fingers
+# still bend into their lateral compliance, pivoting on them. Not for fold 1: there what
+# follows undoes the skid along the edge (with it the half that stays moved 1.3 cm at the
+# pinch instead of ~3, but 2.4-5.6 by the judging: 0 of seeds 0-9 passed, without it 9).
+PRESS_BACK_M = 0.024
+PRESS_CONTACT_ABOVE_M = 0.005
 
 # side -> (point on the towel's surface, world; inward direction, xy: from the edge into the towel)
 GraspFor = Callable[[str], tuple[np.ndarray, np.ndarray]]
@@ -47,7 +57,7 @@ def each(name: str, sides, make) -> py_trees.behaviour.Behaviour:
 
 def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_angle_deg: float,
                    press_m: Callable[[str], float], name: str = "poke and pinch",
-                   sweep_m: float = 0.0) -> py_trees.behaviour.Behaviour:
+                   sweep_m: float = 0.0, press_back: bool = False) -> py_trees.behaviour.Behaviour:
     """The subtree for `sides` ("left", "right" or both): `grasp_for(side)` and
     `press_m(side)` (how far below the surface point the tool centre goes) are
     called when the motions start, so they may read what perception found.
@@ -55,20 +65,16 @@ def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_
     inward, so that the inner fingertip stays where it pressed and the outer one
     pushes the edge up into the pinch; closing in place, the inner fingertip drags
     the cloth under it out towards the edge (docs/folding.md: the half that stays of
-    a two-layer stack moved 3.9-4.7 cm at the pinch, 2.3-3.1 cm of it that way)."""
+    a two-layer stack moved 3.9-4.7 cm at the pinch, 2.3-3.1 cm of it that way).
+    `press_back`: the press moves the tool back against its lean (PRESS_BACK_M)."""
     def pre_poke(side):
         point, inward = grasp_for(side)
         return pinch_pose(point, inward, approach_angle_deg, PRE_POKE_HEIGHT_M)
-
-    def poke_offset(side):
-        target_z = grasp_for(side)[0][2] - press_m(side)
-        return (0.0, 0.0, target_z - scene.arms[side].tcp_pose().position[2])
 
     if len(sides) == 2:
         above = MoveBothArms("pre-poke", scene, {s: (lambda s=s: pre_poke(s)) for s in sides}, frame="tcp")
     else:
         above = MoveArmToPose("pre-poke", scene, sides[0], lambda: pre_poke(sides[0]), frame="tcp")
-    poke = move_linear("poke", scene, sides, poke_offset, may_touch=("table",), speed_scale=POKE_SPEED)
     grippers = scene.grippers
     closing = close_pinch(scene, sides)
     if sweep_m:
@@ -83,9 +89,27 @@ def poke_and_pinch(scene, sides: tuple[str, ...], grasp_for: GraspFor, approach_
     return py_trees.composites.Sequence(name, memory=True, children=[
         each("open to pinch", sides, lambda s: SetGripperMode(f"open {s}", grippers[s], PINCH_OPEN)),
         above,
-        poke,
+        poke(scene, sides, grasp_for, press_m, press_back),
         *closing,
     ])
+
+
+def poke(scene, sides: tuple[str, ...], grasp_for: GraspFor, press_m: Callable[[str], float],
+         press_back: bool = False) -> MoveLinear:
+    """From above the grasp points, down until the tool centre is `press_m(side)` below
+    the surface point (the table may be touched); with `press_back`, the last
+    PRESS_CONTACT_ABOVE_M + press_m of it also PRESS_BACK_M back against the tool's lean."""
+    def offset(side):
+        arm = scene.arms[side]
+        target_z = grasp_for(side)[0][2] - press_m(side)
+        straight = np.array([0.0, 0.0, target_z - arm.tcp_pose().position[2]])
+        if not press_back:
+            return straight
+        axis = arm.tcp_pose().matrix()[:3, 2]                        # the tool axis, leaning
+        lean = np.array([axis[0], axis[1], 0.0]) / np.linalg.norm(axis[:2])
+        contact = straight + np.array([0.0, 0.0, press_m(side) + PRESS_CONTACT_ABOVE_M])
+        return np.array([contact, straight - PRESS_BACK_M * lean])   # a polyline: down, then down and back
+    return move_linear("poke", scene, sides, offset, may_touch=("table",), speed_scale=POKE_SPEED)
 
 
 def close_pinch(scene, sides: tuple[str, ...], prefix: str = "") -> list[py_trees.behaviour.Behaviour]:
