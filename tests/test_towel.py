@@ -198,8 +198,7 @@ def poke_at_the_edge(press_back: bool):
     from app.behaviours.pinch import PINCH_OPEN, pinch_point, pinch_pose
     from app.behaviours.poke_pinch import PRESS_M, poke
     from conftest import tick
-    world = World()
-    scene = build_scene(world, dataclasses.replace(SceneConfig(), towel=TowelConfig()), rng=np.random.default_rng(1))
+    world, scene = scene_with_towel((0.45, 0.0), 0.0)
     point, inward = np.array([0.45, -0.11, scene.table_top_z + 0.005]), np.array([0.0, 1.0])
     gripper, before = scene.grippers["right"], scene.towel.node_positions()
     near = np.linalg.norm(before[:, :2] - point[:2], axis=1) < 0.05

@@ -100,12 +100,12 @@ def poke(scene, sides: tuple[str, ...], grasp_for: GraspFor, press_m: Callable[[
     the surface point (the table may be touched); with `press_back`, the last
     PRESS_CONTACT_ABOVE_M + press_m of it also PRESS_BACK_M back against the tool's lean."""
     def offset(side):
-        arm = scene.arms[side]
+        tcp = scene.arms[side].tcp_pose()
         target_z = grasp_for(side)[0][2] - press_m(side)
-        straight = np.array([0.0, 0.0, target_z - arm.tcp_pose().position[2]])
+        straight = np.array([0.0, 0.0, target_z - tcp.position[2]])
         if not press_back:
             return straight
-        axis = arm.tcp_pose().matrix()[:3, 2]                        # the tool axis, leaning
+        axis = tcp.matrix()[:3, 2]                                   # the tool axis, leaning
         lean = np.array([axis[0], axis[1], 0.0]) / np.linalg.norm(axis[:2])
         contact = straight + np.array([0.0, 0.0, press_m(side) + PRESS_CONTACT_ABOVE_M])
         return np.array([contact, straight - PRESS_BACK_M * lean])   # a polyline: down, then down and back
