@@ -54,8 +54,12 @@ SETTLE_S = 1.5                   # the cloth comes to rest before it is judged o
 # cm met no IK or a singularity on some seeds.
 CARRY_CLEAR_M = 0.15
 MIN_CARRY_HEIGHT_M = 0.10
-ONE_HAND_CARRY_SPEED = 0.06     # one pinch drags two layers: at 0.12 it slid and pulled the towel 23 cm
+ONE_HAND_CARRY_SPEED = 0.06     # one pinch drags two layers: at 0.12 it slid and pulled the towel 23 cm (cloth2;
+                                # cloth6, 16 x 16: at 0.12 the worst drags are less, more layers go through, session 34)
 SECOND_FOLD_SWEEP_M = 0.025     # the fold-2 pinch sweeps in as it closes (poke_and_pinch: less drag)
+# The carry's arc starts where the sweep left the tool, so it is centred ~1.5 cm past the fold line
+# and the held cloth comes down nearly straight; centred on the line (carry shortened by the sweep) the
+# flap landed short, fold 2 median 0.690 against 0.716 (16 x 16, docs/folding.md session 34).
 SECOND_FOLD_LIFT_M = 0.12       # fold_arc caps it at half the carry (10 cm), the highest slack arc; 8 cm folded worse
 STAGES = ("pinched", "carried", "released")   # the towel is noted after each (drift by stage)
 PINCH_STALL_SPEED_M_S = 0.03    # pads closing freely move ~0.18 m/s; a two-ply stack slows them below 0.06
