@@ -74,7 +74,9 @@ def fold_arc(fold: EdgeFold, lift_m: float, release_height_m: float, points: int
     `lift_m` high at the top (at most half the carry), ending `release_height_m` above
     the start, over the grasp's mirror image. It starts straight up and never strays
     farther from the fold line than the grasp was, so the cloth between the grasp and
-    the fold stays slack and does not drag the half that stays."""
+    the fold stays slack and does not drag the half that stays. The offsets apply from
+    wherever the tool is: a tool that has moved towards the fold line since the grasp
+    (fold 2's sweep) carries the whole arc that far past it."""
     theta = np.linspace(0.0, np.pi, points + 1)[1:]
     radius = fold.carry_m / 2
     horizontal = radius * (1 - np.cos(theta))
