@@ -22,13 +22,16 @@ of its nodes as touching it, so:
 The build (app/engine_edits.py) skips and doubles nothing (1, 2), solves cloth on
 cloth with the rest of the contacts as an inelastic contact with Coulomb friction (3),
 with a constraint class Bullet has but never uses, and adds edge-against-edge contact,
-solved the same way (4). A towel without self-collision
+solved the same way (4); it also makes the cloth's implicit solve cheaper without changing
+a bit of its result (app/engine_edits_speed.py). A towel without self-collision
 (pick_towel, pass_towel) has no cloth-on-cloth contact and simulates identically; the
 wheel stays the default install: the build takes 4 minutes on an idle 2-core machine.
 
-The build carries a local version label (`3.2.7+bhg6.cloth6`), which trial batches
+The build carries a local version label (`3.2.7+bhg6.cloth7`), which trial batches
 record (`batch.json`: `engine`) so that results from different engines never mix.
-Earlier labels: `cloth5` (1-3), `cloth2` (1 and 2 only), `cloth1` (part of 1; docs/folding.md).
+Earlier labels: `cloth6` (the same physics without the cheaper solve: trial records identical
+to every digit, docs/folding.md session 35), `cloth5` (1-3), `cloth2` (1 and 2 only), `cloth1`
+(part of 1; docs/folding.md).
 """
 from __future__ import annotations
 
@@ -43,7 +46,7 @@ from app.cli_args import Parser, UsageError, writable_folder
 from app.engine_edits import EDITS
 
 BASE_VERSION = "3.2.7"
-LABEL = "bhg6.cloth6"
+LABEL = "bhg6.cloth7"
 PATCHED_VERSION = f"{BASE_VERSION}+{LABEL}"
 SETUP_VERSION = f"version='{BASE_VERSION}',"
 
@@ -53,7 +56,7 @@ class EngineBuildError(Exception):
 
 
 def engine_version() -> str:
-    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth6' for our build."""
+    """The installed PyBullet's version: '3.2.7' for the wheel, '3.2.7+bhg6.cloth7' for our build."""
     try:
         return metadata.version("pybullet")
     except metadata.PackageNotFoundError:

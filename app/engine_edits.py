@@ -1,7 +1,7 @@
 """The source changes of this project's PyBullet build, as data (app/engine.py applies them).
 
 `EDITS`: file under the PyBullet 3.2.7 source tree -> (original text, replacement) pairs,
-each original found exactly once in its file. Three changes:
+each original found exactly once in its file. Four changes:
 
 1. The repulsion Bullet applies between cloth layers after its contact solve
    (`btSoftBody::applyRepulsionForce`) skips a side that touches a rigid body and
@@ -32,8 +32,13 @@ each original found exactly once in its file. Three changes:
    weights and inverse masses); then, after the node-face repulsion, pushed apart
    towards the margin as that repulsion pushes a node from a face. Its text is in
    app/engine_edits_edge.py.
+4. Speed (build `cloth7`): the cloth's implicit solve reads each spring's direction from a
+   cache filled once per solve instead of recomputing it at every matrix product, and
+   updates two vectors in place; the same arithmetic, so the same bits
+   (app/engine_edits_speed.py).
 """
 from app import engine_edits_edge as edge
+from app import engine_edits_speed as speed
 from app.engine_edits_edge import EDGE_CONSTRAINTS_SET
 
 SOFT_BODY = "src/BulletSoftBody/btSoftBody.h"
@@ -157,4 +162,5 @@ EDITS = {
     PROJECTION: _SET_FACE_NODE + edge.IN_SOLVE,
     PROJECTION_H: edge.CONSTRAINT,
     CONSTRAINT: _FACE_NODE_SOLVE,
+    **speed.EDITS,
 }

@@ -4,6 +4,7 @@ import pytest
 from app import engine
 from app.engine import EngineBuildError, patch_source
 from app.engine_edits import INTERNALS, PROJECTION, SOFT_BODY, SOFT_BODY_CPP, WORLD
+from app.engine_edits_speed import CONJUGATE_RESIDUAL, MASS_SPRING
 
 
 def _tree(tmp_path, originals=None, setup_line=engine.SETUP_VERSION):
@@ -35,6 +36,12 @@ def test_the_patch_changes_what_it_names_and_labels_the_version(tmp_path):
     assert "EdgeEdge(f1, f2);" in (tmp_path / INTERNALS).read_text()
     assert "uniqueEdgeEdgeContacts();" in (tmp_path / SOFT_BODY_CPP).read_text()
     assert "applyEdgeEdgeRepulsion(timeStep, applySpringForce);" in (tmp_path / SOFT_BODY).read_text()
+    # The cheaper solve: directions cached where the damping force is computed before each solve,
+    # read by the product (Bullet's loop kept as the fallback), the updates in place.
+    springs = (tmp_path / MASS_SPRING).read_text()
+    assert springs.index("bhg6CacheDirections();") < springs.index("void bhg6CacheDirections()")
+    assert "void bhg6UncachedDampingForceDifferential(" in springs
+    assert "p[i] = beta * p[i] + r[i];" in (tmp_path / CONJUGATE_RESIDUAL).read_text()
 
 
 def test_a_source_that_differs_is_refused_and_left_alone(tmp_path):
