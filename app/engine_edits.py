@@ -36,6 +36,12 @@ each original found exactly once in its file. Four changes:
    cache filled once per solve instead of recomputing it at every matrix product, and
    updates two vectors in place; the same arithmetic, so the same bits
    (app/engine_edits_speed.py).
+5. Repeatable in one process (build `cloth7`). The repulsion shuffles the order in which it
+   visits a body's cloth contacts with a generator whose state is one static variable of
+   the library (`seed` in btSoftBody.h), never reset: the first trial in a process and a
+   second one with the same seed parted after 5 steps of two sheets in contact (on the wheel
+   too). Each body now keeps its own, started where Bullet's starts, so a process's first
+   trial with one towel simulates as before (docs/folding.md, session 35).
 """
 from app import engine_edits_edge as edge
 from app import engine_edits_speed as speed
@@ -56,6 +62,18 @@ _REPULSION = (
     ("face_penetration |= face->m_n[i]->m_constrained;",
      "face_penetration |= 0;  // bhg6: so does a face: equal and opposite, never doubled"),
 )
+
+_REPULSION_SEED = ((
+    """	void applyRepulsionForce(btScalar timeStep, bool applySpringForce)
+	{
+		btAlignedObjectArray<int> indices;
+""",
+    """	unsigned long m_bhg6RepulsionSeed = 243703;  // bhg6 (change 5): the shuffle's state, per body
+	void applyRepulsionForce(btScalar timeStep, bool applySpringForce)
+	{
+		unsigned long& seed = m_bhg6RepulsionSeed;  // bhg6: hides the library's static `seed` from NEXTRAND
+		btAlignedObjectArray<int> indices;
+"""),)
 
 _FIND_BEFORE_SOLVE = ((
     """	btMultiBodyDynamicsWorld::calculateSimulationIslands();
@@ -154,7 +172,7 @@ btScalar btDeformableFaceNodeContactConstraint::solveConstraint(const btContactS
 """ + _GET_DV), (_APPLY, "#endif\n\n" + _APPLY))
 
 EDITS = {
-    SOFT_BODY: _REPULSION + edge.CONTACT_TYPE + edge.REPULSION,
+    SOFT_BODY: _REPULSION_SEED + _REPULSION + edge.CONTACT_TYPE + edge.REPULSION,
     SOFT_BODY_CPP: edge.KEEP_ONE_PER_PAIR,
     INTERNALS: edge.FIND,
     SOLVER: edge.CLEAR,

@@ -1,7 +1,9 @@
 """The engine build's source changes (app/engine_edits.py) apply exactly, and only where meant."""
+import numpy as np
 import pytest
 
 from app import engine
+from app.bench.cloth_contact_bench import stacked_sheets
 from app.engine import EngineBuildError, patch_source
 from app.engine_edits import INTERNALS, PROJECTION, SOFT_BODY, SOFT_BODY_CPP, WORLD
 from app.engine_edits_speed import CONJUGATE_RESIDUAL, MASS_SPRING
@@ -66,3 +68,15 @@ def test_the_installed_engine_is_named():
     version = engine.engine_version()
     assert version.startswith(engine.BASE_VERSION)
     assert engine.cloth_layers_patched() == version.endswith("+" + engine.LABEL)
+
+
+def test_cloth_contact_repeats_within_one_process_on_the_build():
+    """Two sheets dropped on each other, twice in this process: the engine build repeats
+    itself to the bit (each body keeps its repulsion shuffle's state: change 5). PyPI's
+    wheel keeps that state in one static variable, so its second run parts from the first
+    within a few steps (why batches and `bench trial` run every trial in a fresh process)."""
+    first, second = (np.concatenate(stacked_sheets(0.006, 30)) for _ in range(2))
+    if engine.cloth_layers_patched():
+        assert np.array_equal(first, second)
+    else:
+        assert not np.array_equal(first, second)

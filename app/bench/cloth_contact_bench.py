@@ -100,20 +100,28 @@ def probe(offset_m: float, seconds: float = 2.0, overhang: bool = True, material
     """`overhang`: the upper sheet as large as the lower one (shifted, it overhangs the
     lower one's edge); otherwise one node smaller (wholly over it for offsets up to a cell).
     `material`: the sheets' cloth (the fold task's by default)."""
-    upper_nodes = NODES if overhang else NODES - 1
+    lower, upper = (nodes[:, 2] for nodes in stacked_sheets(offset_m, int(seconds * HZ), overhang, material))
+    separation = float(upper.mean() - lower.mean())
+    return {"offset_mm": round(offset_m * 1000, 1), "overhang": overhang, "separation_mm": round(separation * 1000, 2),
+            "lowest_upper_node_mm": round(float(upper.min()) * 1000, 2), "held": separation >= SUPPORTED_M}
+
+
+def stacked_sheets(offset_m: float, steps: int, overhang: bool = True,
+                   material: TowelConfig = TOWEL) -> tuple[np.ndarray, np.ndarray]:
+    """The two sheets' nodes (lower, upper) after `steps` physics steps, the upper one
+    dropped onto the lower one from just out of contact, shifted by `offset_m` (see `probe`)."""
     cid = p.connect(p.DIRECT)
     try:
         _world(cid, table_friction=1.0)
         sheets = _sheets(cid, (("lower", NODES, MARGIN_M, 0.0),
-                               ("upper", upper_nodes, MARGIN_M + START_GAP_M, offset_m)), material)
-        for _ in range(int(seconds * HZ)):
+                               ("upper", NODES if overhang else NODES - 1, MARGIN_M + START_GAP_M, offset_m)),
+                         material)
+        for _ in range(steps):
             p.stepSimulation(physicsClientId=cid)
-        lower, upper = (_nodes(cid, body)[:, 2] for body in sheets)
+        lower, upper = (_nodes(cid, body) for body in sheets)
     finally:
         p.disconnect(cid)
-    separation = float(upper.mean() - lower.mean())
-    return {"offset_mm": round(offset_m * 1000, 1), "overhang": overhang, "separation_mm": round(separation * 1000, 2),
-            "lowest_upper_node_mm": round(float(upper.min()) * 1000, 2), "held": separation >= SUPPORTED_M}
+    return lower, upper
 
 
 def drag_probe(table_friction: float, pull_m: float = 0.06, seconds: float = 2.0) -> dict:

@@ -7,14 +7,19 @@ towel pinch and rest), planning (IK, OMPL, Cartesian lines, ruckig), perception
 (camera, detection) and the rest (behaviour tree, Python, scene building).
 Variants change one engine setting on the same seed, so their records can be
 compared: `rest` is the default scene, `awake` the same with the towel never
-put to sleep (`SceneConfig.towel_rest = None`).
+put to sleep (`SceneConfig.towel_rest = None`). Each variant runs in a fresh process,
+as a batch's trials do: PyPI's PyBullet keeps the order in which it visits cloth
+contacts in one static variable, so a second trial in a process with cloth touching
+cloth does not repeat the first (app/engine_edits.py, change 5).
 """
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ProcessPoolExecutor
 
 from app import profiling
 from app.sim.world import WorldConfig
+from app.trials.local_pool import fresh_process_context
 from app.trials.registry import TaskRef
 from app.trials.runner import run_trial
 
@@ -38,8 +43,11 @@ def bench_trial(ref: TaskRef, seed: int, overrides: dict, variant: str) -> dict:
 
 
 def run_trial_bench(ref: TaskRef, seed: int, overrides: dict, variants=("rest", "awake")) -> dict:
-    return {"task": ref.name or str(ref.file), "seed": seed, "overrides": overrides,
-            "runs": [bench_trial(ref, seed, overrides, v) for v in variants]}
+    runs = []
+    for variant in variants:   # one after the other, each in a process of its own
+        with ProcessPoolExecutor(1, mp_context=fresh_process_context()) as pool:
+            runs.append(pool.submit(bench_trial, ref, seed, overrides, variant).result())
+    return {"task": ref.name or str(ref.file), "seed": seed, "overrides": overrides, "runs": runs}
 
 
 def format_report(r: dict) -> str:

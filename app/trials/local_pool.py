@@ -28,7 +28,8 @@ def _trial_process(conn, ref: TaskRef, seed: int, overrides: dict, signals: bool
         pass  # the batch was stopped: nobody is left to report to
 
 
-def _context():
+def fresh_process_context():
+    """Processes that start with the app imported and nothing simulated (a forkserver on Linux)."""
     if sys.platform.startswith("linux"):
         ctx = mp.get_context("forkserver")
         ctx.set_forkserver_preload(["app.trials.runner"])
@@ -41,7 +42,7 @@ class LocalPool:
 
     def __init__(self, workers: int):
         self.capacity = workers
-        self._ctx = _context()
+        self._ctx = fresh_process_context()
         self._procs: dict = {}   # handle -> process
         self._started: dict = {}  # handle -> time.monotonic() at its start
 
