@@ -1,7 +1,7 @@
 """The source changes of this project's PyBullet build, as data (app/engine.py applies them).
 
 `EDITS`: file under the PyBullet 3.2.7 source tree -> (original text, replacement) pairs,
-each original found exactly once in its file. Four changes:
+each original found exactly once in its file. Five changes:
 
 1. The repulsion Bullet applies between cloth layers after its contact solve
    (`btSoftBody::applyRepulsionForce`) skips a side that touches a rigid body and
