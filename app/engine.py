@@ -24,13 +24,13 @@ cloth with the rest of the contacts as an inelastic contact with Coulomb frictio
 with a constraint class Bullet has but never uses, and adds edge-against-edge contact,
 solved the same way (4); it also makes the cloth's implicit solve cheaper without changing
 a bit of its result (app/engine_edits_speed.py) and keeps the repulsion's shuffle state per
-body, so a trial repeats within a process (5). A towel without self-collision
+body, so a trial repeats within a process (change 5). A towel without self-collision
 (pick_towel, pass_towel) has no cloth-on-cloth contact and simulates identically; the
 wheel stays the default install: the build takes 4 minutes on an idle 2-core machine.
 
 The build carries a local version label (`3.2.7+bhg6.cloth7`), which trial batches
 record (`batch.json`: `engine`) so that results from different engines never mix.
-Earlier labels: `cloth6` (1-3: the same records as `cloth7` for a fresh process's trial, to
+Earlier labels: `cloth6` (1-4: the same records as `cloth7` for a fresh process's trial, to
 every digit, docs/folding.md session 35), `cloth5` (1-3), `cloth2` (1 and 2 only), `cloth1`
 (part of 1; docs/folding.md).
 """
